@@ -54,18 +54,16 @@ HAVE_FEM_3D = (Path(fem_rod.__file__).parent / "solvers" / "fem" / "spatial.py")
 FEM_3D = [pytest.param(("fem", 3), marks=[pytest.mark.fem, needs_dolfinx], id="fem-3d")] if HAVE_FEM_3D else []
 PLANAR = [pytest.param(("box", 2), id="box-2d"), pytest.param(("box", 3), id="box-3d"), FEM, *FEM_3D]
 SPATIAL = [pytest.param(("box", 3), id="box-3d"), *FEM_3D]
+# Static nodal convergence order: the box method is second order; the FEM (P1 with the
+# geodesic rotation between nodes, DG0 force) is superconvergent at the nodes, fourth order.
+NODAL_ORDER = {"box": 2.0, "fem": 4.0}
 
 
 def solve(case, overrides=(), **sections):
     """Run a scene (dict sections) with ``case = (solver, dim)``; the trajectory and the scene."""
     solver, dim = case
     scene = make_scene([*overrides, f"dim={dim}"], **sections)
-    try:
-        result = simulate(scene, solver)
-    except UnsupportedScene as refusal:   # a solver still being written may refuse a feature
-        if (solver, dim) == ("fem", 3):
-            pytest.skip(f"3D FEM refuses: {refusal}")
-        raise
+    result = simulate(scene, solver)
     assert result.completed, result.message
     return result.trajectory, scene
 
@@ -248,8 +246,8 @@ BEND_PUBLISHED = {   # tip displacement, inches, in our frame (bend along x turn
 def test_bathe_bolourchi_bend_tip(case):
     """45° bend, GJ = EI, 600 lb out of plane (demos/scenes/bent_cantilever_3d.toml).
 
-    Against the same rod shot here: 2e-4 of the tip displacement at N = 41 (measured
-    1.2e-4; second order). Against the literature, whose beams are shearable and
+    Against the same rod shot here (Kirchhoff's moment balance): 2e-4 of the tip displacement
+    at N = 41 (measured: box 1.2e-4, second order; FEM 4e-8, fourth order). Against the literature, whose beams are shearable and
     discretised differently: Kynema's converged value differs from the unshearable rod
     by 0.2 % (0.09, 0.12, 0.11 in), more than shear accounts for (kGA = 4.17e6 moves our
     shooting by < 0.01 in), so the honest tolerance is 0.25 in per component; likewise
@@ -263,12 +261,14 @@ def test_bathe_bolourchi_bend_tip(case):
     exact_inches = (exact - start) * BEND_LENGTH
     errors = []
     for n_nodes in (21, 41):
-        traj, _ = solve(case, [f"N={n_nodes}"], **_scene_sections(scene))
+        # the shooting integrates Kirchhoff's balance m' = -r' × F (the scene's default, Tjavaras's
+        # (1+ε)³, moves the converged tip by 1.6e-3 in at this EA)
+        traj, _ = solve(case, [f"N={n_nodes}", "body.moment_balance=kirchhoff"], **_scene_sections(scene))
         assert np.allclose(traj["r"][0, -1], start, atol=1e-12)
         tip_inches = (traj["r"][-1, -1] - traj["r"][0, -1]) * BEND_LENGTH
         errors.append(np.abs(tip_inches - exact_inches).max())
     assert errors[-1] < 2e-4 * np.linalg.norm(exact_inches)
-    assert errors[0] / errors[1] > 3.0
+    assert np.log2(errors[0] / errors[1]) == pytest.approx(NODAL_ORDER[case[0]], abs=0.3), errors
     for source, published in BEND_PUBLISHED.items():
         assert np.abs(tip_inches - published).max() < 0.25, (source, tip_inches)
 
@@ -284,13 +284,16 @@ def _scene_sections(scene):
 def test_follower_end_moment_rolls_a_helix(case, torsion):
     """Follower moment (M_τ, 0, M_b) = (2, 0, 4): twist M_τ/GJ and curvature M_b/EI along the whole rod.
 
-    The tip against the shooting of the same rod (second order in N); with GJ = EI the
-    Darboux vector (M_τ/GJ, 0, M_b/EI) is constant, and so is the shooting's.
+    The tip against the shooting of the same rod (second order in N for the box, fourth for
+    the FEM). Twist and curvature magnitude are exactly constant (m is constant, and
+    (KΩ)·(Ω × τ) = 0): the box method keeps them to round-off; the FEM's sampled values
+    (DG0 curvature averaged at the nodes) to round-off when GJ = EI (then Ω is constant)
+    and to second order otherwise.
     """
     twist, bend = 2.0, 4.0
     exact = clamped_rod(np.array([torsion, 1.0, 1.0]), np.zeros(3), moment=np.array([twist, 0.0, bend]),
                         follower=True)
-    errors = []
+    errors, strain_errors = [], []
     for n_nodes in (11, 21, 41):
         traj, _ = solve(case, body={"EI": 1.0, "GJ": torsion, "inextensible": True},
                         ends={"tail": "clamped", "head": {"moment": [twist, 0.0, bend], "load": "follower"}},
@@ -298,10 +301,15 @@ def test_follower_end_moment_rolls_a_helix(case, torsion):
         tangent, darboux = traj["tangent"][-1], traj["Omega"][-1]
         along = np.einsum("ij,ij->i", darboux, tangent)
         across = np.linalg.norm(darboux - along[:, None] * tangent, axis=1)
-        assert np.abs(along - twist / torsion).max() < 1e-10
-        assert np.abs(across - bend).max() < 1e-10
+        strain_errors.append(max(np.abs(along - twist / torsion).max(), np.abs(across - bend).max()))
         errors.append(np.abs(traj["r"][-1, -1] - exact).max())
-    assert errors[-1] < 2e-3 and fitted_order([10, 20, 40], errors) == pytest.approx(2.0, abs=0.1), errors
+    if case[0] == "box" or torsion == 1.0:
+        assert max(strain_errors) < 1e-10, strain_errors
+    else:   # the FEM's sampled twist and curvature converge at second order
+        assert strain_errors[-1] < 1e-3 and fitted_order([10, 20, 40], strain_errors) == pytest.approx(
+            2.0, abs=0.1), strain_errors
+    assert errors[-1] < 2e-3 and fitted_order([10, 20, 40], errors) == pytest.approx(
+        NODAL_ORDER[case[0]], abs=0.15), errors
 
 
 # -- pinned and prescribed ends ----------------------------------------------------------------
@@ -485,7 +493,9 @@ def test_natural_curvature_and_end_moment_add(case):
                     run={"mode": "static", "load_steps": 5}, numerics={"N": 41})
     for k, lam in enumerate(traj.t[1:], start=1):
         curvature = 2.0 + 1.5 * lam
-        assert np.abs(np.einsum("ij,j->i", traj["Omega"][k], [0, 0, 1]) - curvature).max() < 1e-9
+        # the 3D FEM's Newton stops at a relative residual of 1e-9: 2e-9 measured
+        assert np.abs(np.einsum("ij,j->i", traj["Omega"][k], [0, 0, 1]) - curvature).max() < (
+            1e-8 if case == ("fem", 3) else 1e-9)
         exact = [np.sin(curvature) / curvature, (1 - np.cos(curvature)) / curvature]
         assert traj["r"][k, -1, :2] == pytest.approx(exact, abs=1e-3 if case[0] == "box" else 1e-7)
 
@@ -501,7 +511,7 @@ def test_natural_helix_released_from_a_straight_clamped_start(case):
                         ends={"tail": "clamped"}, run={"mode": "static", "load_steps": 4}, numerics={"N": n_nodes})
         errors.append(np.abs(traj["r"][-1, -1] - exact).max())
         assert np.abs(np.linalg.norm(traj["Omega"][-1], axis=1) - np.linalg.norm(natural)).max() < 1e-9
-    assert errors[1] < 1e-3 and errors[0] / errors[1] == pytest.approx(4.0, rel=0.1), errors
+    assert errors[1] < 1e-3 and np.log2(errors[0] / errors[1]) == pytest.approx(NODAL_ORDER[case[0]], abs=0.15), errors
 
 
 # -- planar scenes in 3D ----------------------------------------------------------------------
@@ -533,13 +543,45 @@ PLANAR_CASES = {
 }
 
 
+SOLVERS = ["box", pytest.param("fem", marks=[pytest.mark.fem, needs_dolfinx])]
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
 @pytest.mark.parametrize("name", PLANAR_CASES)
-def test_planar_cases_run_in_3d_reproduce_the_planar_box(name):
+def test_planar_cases_run_in_3d_reproduce_the_planar_solver(name, solver):
+    """Same solver, dim = 2 against dim = 3: every sampled field to Newton's tolerance.
+
+    1e-9 relative; the FEM's SNES stops at a relative residual of 1e-9, which leaves
+    positions 1e-10 apart (measured ≤ 7e-11); the velocity (a BDF rate, × 1/Δt), the force
+    (× EA) and the moment carry that up to 1.5e-8 (measured), so they get 5e-8.
+    """
     sections = {"numerics": {"N": 21, "dt": 0.01}, **PLANAR_CASES[name]}
-    planar, _ = solve(("box", 2), **sections)
-    spatial, _ = solve(("box", 3), **sections)
+    planar, _ = solve((solver, 2), **sections)
+    spatial, _ = solve((solver, 3), **sections)
     for field in ("r", "V", "T", "M", "Omega"):
-        assert np.abs(planar[field] - spatial[field]).max() < 1e-9 * max(1.0, np.abs(planar[field]).max()), field
+        tolerance = 5e-8 if solver == "fem" and field != "r" else 1e-9
+        assert np.abs(planar[field] - spatial[field]).max() < tolerance * max(1.0, np.abs(planar[field]).max()), field
+
+
+PLANAR_DEMOS = {"nominal": ("stride", "efficiency", "shape_ratio", "max_curvature"),
+                "cantilever_end_moment": ("tip_position",), "cantilever_tip_load": ("tip_position",)}
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("name", PLANAR_DEMOS)
+def test_planar_demo_scenes_run_with_dim_3_give_the_planar_results(name, solver, capsys):
+    """``fem-rod run SCENE --set dim=3`` against the same command in 2D (the crawler for two periods)."""
+    results = {}
+    for dim in (2, 3):
+        args = ["run", str(SCENES / f"{name}.toml"), "--solver", solver, "--json", "--set", f"dim={dim}"]
+        if name == "nominal":
+            args += ["--periods", "2", "--set", "run.measure_periods=1"]
+        assert main(args) == 0
+        results[dim] = json.loads(capsys.readouterr().out)
+    for key in PLANAR_DEMOS[name]:
+        assert np.asarray(results[3][key]) == pytest.approx(np.asarray(results[2][key]), rel=1e-9, abs=1e-11), key
+    if name == "nominal":
+        assert results[3]["stride_per_period"] == pytest.approx(results[2]["stride_per_period"], rel=1e-9)
 
 
 def test_two_pinned_ends_in_a_static_solve_hold_both_positions():
@@ -564,11 +606,12 @@ def test_two_pinned_ends_in_a_static_solve_hold_both_positions():
     (dict(loads={"gravity": [0.0, 0.0, -1.0]}), "loads.gravity"),
     (dict(loads={"gravity": [0.0, -1.0, 0.0]}, ground={"kappa2": 1.0}, dim=3), "loads.gravity"),
 ])
-def test_impossible_combinations_are_refused_naming_the_field(sections, field):
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_impossible_combinations_are_refused_naming_the_field(sections, field, solver):
     dim = sections.pop("dim", 2)
     scene = make_scene([f"dim={dim}"], **sections)
     with pytest.raises(UnsupportedScene, match=field.replace(".", r"\.")):
-        make_solver("box", scene)
+        make_solver(solver, scene)
 
 
 @pytest.mark.parametrize("name,tip", [("cantilever_end_moment", [0.0, 0.0, 0.0]),

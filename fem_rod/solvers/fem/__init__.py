@@ -9,6 +9,6 @@ def make_fem_solver(scene: Scene):
         from fem_rod.solvers.fem.planar import FemPlanarSolver
 
         return FemPlanarSolver(scene)
-    from fem_rod.solvers.base import UnsupportedScene
+    from fem_rod.solvers.fem.spatial import FemSpatialSolver
 
-    raise UnsupportedScene(["dim = 3: the FEM solver is planar only for now; use --solver box"], "scene for the fem solver")
+    return FemSpatialSolver(scene)

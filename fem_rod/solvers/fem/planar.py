@@ -20,14 +20,13 @@ its angle dof when clamped) are Dirichlet conditions, imposed by replacing their
 residual rows with ``u - u_held`` and their Jacobian rows with identity rows; end
 forces and moments are point terms of the residual on the end vertices (``ds``).
 
-Newton: PETSc SNES ``newtonls`` with the ``bt``
-line search and an LU solve (MUMPS, or PETSc's LU), Jacobian from
+Newton: :mod:`fem_rod.solvers.fem.snes` (PETSc SNES ``newtonls`` with the ``bt``
+line search and an LU solve, MUMPS or PETSc's LU), Jacobian from
 ``ufl.derivative``. Forms, matrix, vectors and SNES are built once; a step only
 updates constants and history arrays.
 """
 from __future__ import annotations
 
-import itertools
 import time as wallclock
 from collections import defaultdict
 
@@ -41,7 +40,7 @@ from fem_rod.physics.actuation import wave as actuation_wave
 from fem_rod.physics.friction import friction_local
 from fem_rod.scene.model import Scene
 from fem_rod.solvers.base import Sample, StepReport, require_features
-from fem_rod.solvers.fem import compat
+from fem_rod.solvers.fem import compat, snes as newton
 from fem_rod.solvers.state import predictor_change
 from fem_rod.time_schemes import get_scheme
 
@@ -49,17 +48,9 @@ PETSc = compat.PETSc
 # Element layout: (degree of r, θ, M; degree of the discontinuous force and strain).
 LAYOUTS = {"P1-DG0": (1, 0), "P2-DG1": (2, 1)}
 MOMENT_POWERS = {"tjavaras": (3, 2), "kirchhoff": (1, 0)}
-LINEAR_SOLVERS = {
-    "mumps": {"pc_factor_mat_solver_type": "mumps"},
-    # PETSc's LU meets zero pivots on the saddle point unless rows are swapped onto
-    # the diagonal; the natural (banded, 1D) ordering keeps the fill small.
-    "petsc": {"pc_factor_mat_solver_type": "petsc", "pc_factor_mat_ordering_type": "natural",
-              "pc_factor_nonzeros_along_diagonal": "1e-12"},
-}
 # Quantities sampled at the vertices, in this order (see _sample_expression).
 SAMPLED = ("rx", "ry", "theta", "M", "Nx", "Ny", "curvature", "vx", "vy", "theta_rate", "curvature_rate",
            "eps", "wave")
-_instances = itertools.count()
 
 
 class FemPlanarSolver:
@@ -158,33 +149,13 @@ class FemPlanarSolver:
         self._build_sampler()
 
     def _build_snes(self) -> None:
-        numerics = self.scene.numerics
-        self.linear_solver = numerics.linear_solver
-        self._prefix = prefix = f"fem_rod_{next(_instances)}_"
-        options = PETSc.Options()
-        settings = {"snes_type": "newtonls", "snes_linesearch_type": "bt", "snes_rtol": 1e-9,
-                    "snes_atol": 1e-10, "snes_stol": min(numerics.newton_tol, 1e-8),
-                    "snes_max_it": numerics.newton_max_iter, "ksp_type": "preonly", "pc_type": "lu",
-                    **LINEAR_SOLVERS[self.linear_solver]}
-        for key, value in settings.items():
-            options[prefix + key] = value
+        self.linear_solver = self.scene.numerics.linear_solver
         self._x = compat.petsc_vector(self.u)
         self._iterate = self._x.duplicate()     # SNES must not iterate on u's own vector
         self._b = compat.create_vector(self._residual_form, self.W)
         self._A = compat.create_matrix(self._jacobian_form)
-        snes = PETSc.SNES().create(compat.COMM)
-        snes.setOptionsPrefix(prefix)
-        snes.setFunction(self._assemble_residual, self._b)
-        snes.setJacobian(self._assemble_jacobian, self._A)
-        snes.setFromOptions()
-        snes.getKSP().setFromOptions()
-        self._clear_options(settings)   # PETSc 3.18's options table is small and global
-        self.snes = snes
-
-    def _clear_options(self, settings) -> None:
-        options = PETSc.Options()
-        for key in settings:
-            options.delValue(self._prefix + key)
+        self.snes = newton.build_snes(newton.newton_settings(self.scene.numerics, self.linear_solver),
+                                      self._assemble_residual, self._assemble_jacobian, self._b, self._A)
 
     def _set_initial_state(self) -> None:
         scene = self.scene
@@ -312,7 +283,7 @@ class FemPlanarSolver:
             self._switch_to_mumps()
             return StepReport(False, iterations, "PETSc LU failed; switched to MUMPS", residual)
         if reason <= 0:
-            return StepReport(False, iterations, f"SNES diverged ({_reason_name(reason)})", residual)
+            return StepReport(False, iterations, f"SNES diverged ({newton.reason_name(reason)})", residual)
         self._iterate.copy(self._x)
         self.u.x.scatter_forward()
         if not np.all(np.isfinite(self.u.x.array)):
@@ -326,7 +297,7 @@ class FemPlanarSolver:
         self._dt_previous = dt
         self.time = t_new
         error = predictor_change(self.u.x.array[self._kinematic_dofs], predicted)
-        return StepReport(True, iterations, f"SNES converged ({_reason_name(reason)})", residual, error)
+        return StepReport(True, iterations, f"SNES converged ({newton.reason_name(reason)})", residual, error)
 
     # -- state ---------------------------------------------------------
     def get_state(self) -> dict:
@@ -420,8 +391,3 @@ class FemPlanarSolver:
             "muscle_power": power,
         }
         return Sample(self.time, fields)
-
-
-def _reason_name(reason: int) -> str:
-    names = {v: k for k, v in vars(PETSc.SNES.ConvergedReason).items() if isinstance(v, int)}
-    return names.get(reason, str(reason))
