@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import trapezoid
 
-from fem_rod.physics.modes import free_free_shape
+from fem_rod.physics.modes import free_free_shape, free_free_slope
 from fem_rod.scene.model import Scene
 
 
@@ -149,6 +149,25 @@ def initial_velocity(scene: Scene, s: np.ndarray) -> np.ndarray:
     if init.mode > 0:
         velocity += init.mode_velocity * free_free_shape(init.mode, s)[:, None] * initial_mode_direction(scene)
     return velocity
+
+
+def initial_angular_velocity(scene: Scene, s: np.ndarray) -> np.ndarray:
+    """Global angular velocity (N, 3) of the sections at ``s``, consistent with the initial velocity.
+
+    The rigid spin, plus for a straight start the rotation of the tangent by a mode,
+    ``τ × ∂V/∂s`` (``∂τ/∂t = ω × τ``), and the twist mode about ``τ``.
+    """
+    init = scene.initial
+    omega = np.tile(initial_spin(scene), (np.size(s), 1))
+    if is_natural(scene):
+        return omega
+    tangent, _ = initial_frame(scene)
+    if init.mode > 0:
+        slope = init.mode_velocity * free_free_slope(init.mode, s)[:, None] * initial_mode_direction(scene)
+        omega += np.cross(tangent, slope)
+    if init.twist_mode > 0:
+        omega += (init.twist_velocity * np.cos(init.twist_mode * np.pi * np.asarray(s)))[:, None] * tangent
+    return omega
 
 
 def initial_twist_rate(scene: Scene, s: np.ndarray) -> np.ndarray:

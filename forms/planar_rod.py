@@ -9,13 +9,14 @@ extensible rod, the axial strain ``ε``. With test functions ``δ·``::
     ∫ (r' - e τ(θ))·δN                                           = 0   force
     ∫ (ε + α_a ε̇ - N·τ / EA) δε                                  = 0   strain
     ∫ (M - EI (θ' + α θ̇') + M_act) δM                            = 0   moment
-    ∫ M δθ' - (e^pT (τ × N)·k + e^pQ Q) δθ                       = 0   angle
+    ∫ M δθ' - (e^pT (τ × N)·k + e^pQ Q) δθ + I θ̈ δθ               = 0   angle
 
 ``e = 1 + ε``; ``f`` the regularised friction per stretched length (§4);
 ``(pT, pQ) = (1, 0)`` (Kirchhoff) or ``(3, 2)`` (Tjavaras, the box method's
 default). Free ends are natural (``N = M = 0``). The actuation wave ``w(s, t)``
 is a coefficient: ``Q = w`` (torque density), ``M_act = w`` (active moment) or
-``M_act = EI w`` (preferred curvature). Natural curvature ``κ0`` (MODEL.md §3 with
+``M_act = EI w`` (preferred curvature). ``I`` is the sections' rotary inertia
+(``body.bending_inertia``; 0, the paper's rod, drops the term). Natural curvature ``κ0`` (MODEL.md §3 with
 a stress-free shape) replaces ``θ'`` by ``θ' - κ0`` in the moment law.
 
 Loads (§6): gravity ``g`` (per unit mass) adds ``- ∫ m g·δr``; an end load, force ``F``
@@ -56,6 +57,7 @@ class PlanarRodTerms:
     natural_curvature: bool = False
     gravity: bool = False
     end_loads: tuple[Optional[str], Optional[str]] = (None, None)   # tail, head: "dead", "follower" or None
+    bending_inertia: bool = False   # the sections' rotary inertia I θ̈ (a Rayleigh rod)
 
 
 # Subdomain ids of the end vertices in the ``ds`` measure.
@@ -101,7 +103,7 @@ def end_load_terms(theta, dr, dtheta, c: dict[str, Any], terms: PlanarRodTerms, 
 
 
 def planar_rod_residual(fields, tests, history, rate_history, wave, c: dict[str, Any],
-                        terms: PlanarRodTerms, dx, ds=None):
+                        terms: PlanarRodTerms, dx, ds=None, dv=None):
     """Residual form ``F(u; δu)``.
 
     ``fields``/``tests``/``history``: sequences (r, θ, N, M[, ε]) from ``ufl.split``
@@ -111,7 +113,8 @@ def planar_rod_residual(fields, tests, history, rate_history, wave, c: dict[str,
     constants ``a0 m EI alpha compliance alpha_axial kappa2 kappa1_forward
     kappa1_backward eps_v`` (and ``kappa0``, ``gravity``, ``force_tail``, ``moment_tail``,
     ``force_head``, ``moment_head`` when the terms need them); ``dx``: the integration
-    measure; ``ds``: the measure of the end vertices (ids ``TAIL``, ``HEAD``) for end loads.
+    measure; ``ds``: the measure of the end vertices (ids ``TAIL``, ``HEAD``) for end loads;
+    ``dv``: the measure of the rotary inertia (the vertex rule for P1, as the 3D form).
     """
     r, theta, force, moment = fields[:4]
     dr, dtheta, dforce, dmoment = tests[:4]
@@ -153,6 +156,9 @@ def planar_rod_residual(fields, tests, history, rate_history, wave, c: dict[str,
     if terms.actuation == "torque":
         couple += stretch ** p_torque * wave
     form += (moment * dtheta.dx(0) - couple * dtheta) * dx
+    if terms.bending_inertia:
+        angular_acceleration = a0 * (a0 * theta + history[1]) + rate_history[1]
+        form += c["I"] * angular_acceleration * dtheta * dv
     if any(kind is not None for kind in terms.end_loads):
         form += end_load_terms(theta, dr, dtheta, c, terms, ds)
     return form

@@ -11,7 +11,7 @@ axial strain ``ε``. With test functions ``δ·``::
     ∫ (r' - e τ(q))·δN                                                  = 0   force
     ∫ (ε + α_a ε̇ - N·τ / EA) δε                                         = 0   strain
     ∫ (m - K (Ω - Ω0 + α Ω̇) + M_act)·δm                                 = 0   moment (local)
-    ∫ (R m)·δψ' - (e^pT τ × N + e^pQ Q)·δψ + J (ω̇_τ τ + ω_τ ω × τ)·δψ   = 0   rotation
+    ∫ (R m)·δψ' - (e^pT τ × N + e^pQ Q)·δψ + R (I ω̇ + ω × I ω)·δψ      = 0   rotation
     ∫ (q·q - 1) δλ + λ q·δq                                             = 0   unit norm
 
 ``e = 1 + ε``, ``K = diag(GJ, EI, EI)`` (Kelvin–Voigt damping of torsion and
@@ -23,9 +23,10 @@ the gravity force per unit length, ``(pT, pQ) = (1, 0)`` (Kirchhoff)
 or ``(3, 2)`` (Tjavaras). The actuation wave ``w(s, t)`` acts about ``b`` and,
 times ``a = actuation.out_of_plane``, about the material ``n``: ``Q = w R (0, a, 1)``
 (torque density), ``M_act = w (0, a, 1)`` (active moment) or ``EI w (0, a, 1)``
-(preferred curvature). ``J`` is the polar rotary inertia about ``τ`` that fixes
-the torsion gauge (``docs/box_method.md``); its term ``J ω_τ τ`` is the spin's
-angular momentum. Free ends are natural (``N = 0``, ``m = 0``); end loads are point
+(preferred curvature). ``I = diag(J, I_b, I_b)`` is the sections' rotary inertia
+(local): the polar ``J`` about ``τ`` fixes the torsion gauge (``docs/box_method.md``),
+and ``I_b = body.bending_inertia`` (0 by default, the paper's rod) makes a Rayleigh rod;
+with ``I_b = 0`` the term is ``J (ω̇_τ τ + ω_τ ω × τ)``. Free ends are natural (``N = 0``, ``m = 0``); end loads are point
 terms ``- F·δr - M_e·δψ`` at the end vertices (dead: global components; follower:
 components in the end's frame).
 
@@ -57,7 +58,7 @@ vectors, ``c_j = a_j/Δt``), as in the 3D box solver.
 
 Time: ``ẏ = a0 y + h_y`` with the history part ``h`` of previous levels, for the
 position (velocity ``v``), the velocity (acceleration), ``ε``, the local
-curvature (``Ω̇ = a0 Ω + h_Ω``) and the spin ``ω_τ``. Only the terms a scene
+curvature (``Ω̇ = a0 Ω + h_Ω``) and the nodal angular velocity ``ω`` (local). Only the terms a scene
 needs are built. No mesh and no PETSc are imported; the Jacobian is
 ``ufl.derivative`` of the residual.
 """
@@ -89,7 +90,8 @@ class SpatialRodTerms:
     directional_friction: bool = False
     ground_support: bool = False          # the plane's vertical force -c V_z k (no lift-off)
     actuation: Optional[str] = "torque"   # "torque", "active_moment", "curvature" or None
-    rotary_inertia: bool = True
+    rotary_inertia: bool = True           # the polar inertia J about τ (the torsion gauge)
+    bending_inertia: bool = False         # and I about n and b (a Rayleigh rod)
     moment_powers: tuple[int, int] = (3, 2)
     natural_curvature: bool = False
     gravity: bool = False
@@ -275,11 +277,11 @@ def spatial_rod_residual(u, v, past, c: dict[str, Any], terms: SpatialRodTerms, 
     ``u``/``v``: the mixed unknown and test function (fields in the order of
     ``POSITION … STRAIN``); ``past``: dict of UFL coefficients — ``history`` and
     ``rate_history`` (mixed, the history parts of the BDF rates of ``u`` and of
-    its rate), ``curvature_history`` (local Ω, 3-vector), ``twist_history``
-    (ω_τ at the nodes), ``quaternions`` (q of the previous levels) and ``wave``;
+    its rate), ``curvature_history`` (local Ω, 3-vector), ``spin_history``
+    (ω at the nodes, local), ``quaternions`` (q of the previous levels) and ``wave``;
     ``c``: UFL constants ``a0 omega_coefficients m EI GJ alpha J compliance
     alpha_axial kappa2 kappa1_forward kappa1_backward eps_v out_of_plane`` (and
-    ``support_damping``, ``kappa0``, ``gravity``, ``force_tail``, ``moment_tail``,
+    ``support_damping``, ``I``, ``kappa0``, ``gravity``, ``force_tail``, ``moment_tail``,
     ``force_head``, ``moment_head`` when the terms need them); ``dx``: the Gauss measure, ``dv`` the
     vertex (trapezoidal) measure, ``ds`` the end vertices (ids ``TAIL``, ``HEAD``);
     ``geometry``: (reference coordinate X, dx/dX).
@@ -337,10 +339,14 @@ def spatial_rod_residual(u, v, past, c: dict[str, Any], terms: SpatialRodTerms, 
     form += ((ufl.dot(q, q) - 1.0) * dmultiplier + multiplier * ufl.dot(q, dq)) * dv
     if terms.rotary_inertia:
         omega = nodal_angular_velocity(q, past["quaternions"], c["omega_coefficients"])
-        spin = omega[0]
-        spin_rate = a0 * spin + past["twist_history"]
-        e1 = ufl.as_vector((1.0, 0.0, 0.0))
-        inertial = c["J"] * (spin_rate * e1 + spin * cross(omega, e1))     # local components
+        omega_rate = a0 * omega + past["spin_history"]
+        if terms.bending_inertia:   # Euler's equations of the section, inertia diag(J, I, I)
+            inertia = ufl.as_vector((c["J"], c["I"], c["I"]))
+            momentum = ufl.elem_mult(inertia, omega)
+            inertial = ufl.elem_mult(inertia, omega_rate) + cross(omega, momentum)
+        else:
+            e1 = ufl.as_vector((1.0, 0.0, 0.0))
+            inertial = c["J"] * (omega_rate[0] * e1 + omega[0] * cross(omega, e1))     # local components
         form += ufl.dot(inertial, local_virtual_rotation(q, dq)) * dv
     if any(kind is not None for kind in terms.end_loads):
         form += end_load_terms(q, dr, dq, c, terms, ds)

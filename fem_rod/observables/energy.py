@@ -1,7 +1,8 @@
 """Energy budget of a recorded run (MODEL.md §12, "Energy").
 
-With ``E = K + U``, ``K = ½ ∫ (m |V|² + J ω_τ²) ds`` (``J`` the polar rotary inertia of
-3D scenes, ``ω_τ`` the spin about the tangent), ``U = ½ ∫ (EI |Ω_bend - Ω0|² + GJ Ω_τ² + EA ε²) ds``
+With ``E = K + U``, ``K = ½ ∫ (m |V|² + J ω_τ² + I |ω - ω_τ τ|²) ds`` (``J`` the polar
+rotary inertia of 3D scenes, ``ω_τ`` the spin about the tangent, ``I`` the rotary inertia
+of bending, ``body.bending_inertia``), ``U = ½ ∫ (EI |Ω_bend - Ω0|² + GJ Ω_τ² + EA ε²) ds``
 (``Ω0`` the natural curvature, planar scenes), the balance of the standard Kirchhoff form is
 
     dE/dt = P_muscle - D_damping + P_ground + P_gravity + P_ends,
@@ -76,8 +77,12 @@ def energy_budget(traj: Trajectory, scene: Scene) -> EnergyBudget:
     rate_tw = dot(traj["Omega_dot"], tangent)
     rate_bend = traj["Omega_dot"] - rate_tw[..., None] * tangent
     kinetic = integrate(0.5 * dot(traj["V"], traj["V"]))
-    if scene.dim == 3 and scene.run.mode != "static":   # the spin about τ carries the polar rotary inertia J
-        kinetic = kinetic + integrate(0.5 * body.polar_inertia * dot(traj["omega"], tangent) ** 2)
+    if scene.run.mode != "static":   # the sections' rotary inertia: J about τ (3D), I about n and b
+        spin = dot(traj["omega"], tangent)
+        if scene.dim == 3:
+            kinetic = kinetic + integrate(0.5 * body.polar_inertia * spin ** 2)
+        if body.bending_inertia > 0:
+            kinetic = kinetic + integrate(0.5 * body.bending_inertia * (dot(traj["omega"], traj["omega"]) - spin ** 2))
     axial = 0.0 if body.inextensible else 0.5 * body.EA * traj["eps"] ** 2
     elastic = integrate(0.5 * body.EI * dot(omega_bend, omega_bend) + 0.5 * body.torsion_stiffness * omega_tw ** 2
                         + axial)

@@ -25,3 +25,11 @@ def free_free_shape(mode: int, s: np.ndarray) -> np.ndarray:
     sigma = (np.cosh(beta) - np.cos(beta)) / (np.sinh(beta) - np.sin(beta))
     x = beta * np.asarray(s, dtype=float)
     return 0.5 * (np.cosh(x) + np.cos(x) - sigma * (np.sinh(x) + np.sin(x)))
+
+
+def free_free_slope(mode: int, s: np.ndarray) -> np.ndarray:
+    """d/ds of :func:`free_free_shape` (unit body length)."""
+    beta = FREE_FREE_BETA_L[mode - 1]
+    sigma = (np.cosh(beta) - np.cos(beta)) / (np.sinh(beta) - np.sin(beta))
+    x = beta * np.asarray(s, dtype=float)
+    return 0.5 * beta * (np.sinh(x) - np.sin(x) - sigma * (np.cosh(x) + np.cos(x)))

@@ -44,6 +44,10 @@ class Body(StrictModel):
     rotary_inertia: Optional[float] = Field(
         None, gt=0, le=1e6, description="3D: polar rotary inertia per unit length about τ, J~ = ρJ/(m L²); "
                                         "fixes the torsion gauge (default radius²/2, a solid circular section)")
+    bending_inertia: float = Field(
+        0.0, ge=0, le=1e6, description="rotary inertia of the sections about n and b per unit length, "
+                                       "I~ = ρI/(m L²) (a Rayleigh rod; radius²/4 for a solid circle). 0, the "
+                                       "default, is the paper's rod; FEM solvers only")
 
     @model_validator(mode="after")
     def _check_natural_curvature(self) -> "Body":

@@ -87,10 +87,13 @@ class UnsupportedScene(SceneError):
 
 
 def require_features(scene: Scene, solver: str, *, ends: bool = False, loads: bool = False,
-                     static: bool = False, natural_curvature: bool = False) -> None:
+                     static: bool = False, natural_curvature: bool = False, bending_inertia: bool = False) -> None:
     """Refuse scene features a solver lacks (non-free ends, gravity, static solves, natural
-    curvature), and combinations no solver can honour (:func:`scene_problems`)."""
+    curvature, rotary inertia of bending), and combinations no solver can honour (:func:`scene_problems`)."""
     problems = []
+    if not bending_inertia and scene.body.bending_inertia > 0:
+        problems.append(f"body.bending_inertia = {scene.body.bending_inertia}: the {solver} solver has no rotary "
+                        "inertia of bending (allowed: 0; the fem solver has it)")
     if not natural_curvature and scene.body.natural_curvature is not None:
         problems.append(f"body.natural_curvature: not supported by the {solver} solver yet")
     if not ends and not scene.ends.free:

@@ -47,6 +47,13 @@ COMM = MPI.COMM_SELF
 ScalarType = PETSc.ScalarType
 
 
+def vertex_measure():
+    """``dx`` with the trapezoidal (vertex) rule: a ``custom`` quadrature, because FFCx 0.5's
+    ``vertex`` scheme is broken on intervals."""
+    return ufl.dx(metadata={"quadrature_rule": "custom", "quadrature_points": ((0.0,), (1.0,)),
+                            "quadrature_weights": (0.5, 0.5), "quadrature_degree": 1})
+
+
 def create_interval(n_cells: int, length: float = 1.0):
     return dolfinx.mesh.create_interval(COMM, n_cells, [0.0, length])
 

@@ -34,7 +34,8 @@ import numpy as np
 import ufl
 
 from forms.planar_rod import PlanarRodTerms, planar_rod_residual
-from fem_rod.initial import end_positions, initial_angles, initial_positions, initial_velocity, natural_curvature
+from fem_rod.initial import (end_positions, initial_angles, initial_angular_velocity, initial_positions,
+                             initial_velocity, natural_curvature)
 from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.actuation import wave as actuation_wave
 from fem_rod.physics.friction import friction_local
@@ -59,7 +60,8 @@ class FemPlanarSolver:
     def __init__(self, scene: Scene):
         if scene.dim != 2:
             raise ValueError("FemPlanarSolver needs a planar scene (dim = 2)")
-        require_features(scene, "fem", ends=True, loads=True, static=True, natural_curvature=True)
+        require_features(scene, "fem", ends=True, loads=True, static=True, natural_curvature=True,
+                         bending_inertia=True)
         self.scene = scene
         self.static = end_conditions.is_static(scene)
         self.scheme = get_scheme(scene.numerics.scheme)
@@ -96,7 +98,8 @@ class FemPlanarSolver:
             natural_curvature=scene.body.natural_curvature is not None,
             gravity=scene.loads.gravity is not None,
             end_loads=tuple(None if end_conditions.holds_orientation(end) or (end.force is None and end.moment is None)
-                            else end.load for _, end in end_conditions.ends_of(scene)))
+                            else end.load for _, end in end_conditions.ends_of(scene)),
+            bending_inertia=not end_conditions.is_static(scene) and scene.body.bending_inertia > 0)
 
     def _build_space(self) -> None:
         k, kf, mesh = self.degree, self.force_degree, self.mesh
@@ -140,9 +143,12 @@ class FemPlanarSolver:
             for name in ("tail", "head"):
                 self.c[f"force_{name}"], self.c[f"moment_{name}"] = vector(), constant(0.0)
         dx = ufl.dx(metadata={"quadrature_degree": 2 * self.degree + 1})
+        dv = compat.vertex_measure() if self.degree == 1 else dx   # lumped at the nodes for P1, as in 3D
+        if self.terms.bending_inertia:
+            self.c["I"] = constant(scene.body.bending_inertia)
         residual = planar_rod_residual(ufl.split(self.u), ufl.split(ufl.TestFunction(self.W)),
                                        ufl.split(self.history), ufl.split(self.rate_history), self.wave,
-                                       self.c, self.terms, dx, ds)
+                                       self.c, self.terms, dx, ds, dv)
         jacobian = ufl.derivative(residual, self.u, ufl.TrialFunction(self.W))
         self._residual_form = compat.compile_form(residual)
         self._jacobian_form = compat.compile_form(jacobian)
@@ -171,6 +177,8 @@ class FemPlanarSolver:
             target.x.array[self.angle_dofs] = angles
         if not self.static:
             self.rate_now.x.array[self.position_dofs] = velocity.ravel()
+            if self.terms.bending_inertia:   # θ̇ has inertia: start consistent with V
+                self.rate_now.x.array[self.angle_dofs] = initial_angular_velocity(scene, angle_coords)[:, 2]
 
     def _find_held_dofs(self) -> None:
         """Dofs of W fixed by held ends: (name, end, position dofs (2), angle dof or None, held angle)."""

@@ -24,11 +24,12 @@ import numpy as np
 import ufl
 
 from forms import spatial_rod as form
-from fem_rod.initial import (end_positions, initial_positions, initial_quaternions, initial_twist_rate,
-                             initial_velocity, natural_curvature)
+from fem_rod.initial import (end_positions, initial_angular_velocity, initial_positions, initial_quaternions,
+                             initial_twist_rate, initial_velocity, natural_curvature)
 from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.actuation import wave as actuation_wave
 from fem_rod.physics.friction import friction_local
+from fem_rod.physics.rotations import C_matrices
 from fem_rod.scene.model import Scene
 from fem_rod.solvers.base import Sample, StepReport, UnsupportedScene, require_features
 from fem_rod.solvers.fem import compat, snes as newton
@@ -37,8 +38,6 @@ from fem_rod.time_schemes import get_scheme
 
 PETSc = compat.PETSc
 MOMENT_POWERS = {"tjavaras": (3, 2), "kirchhoff": (1, 0)}
-VERTEX_RULE = {"quadrature_rule": "custom", "quadrature_points": ((0.0,), (1.0,)),
-               "quadrature_weights": (0.5, 0.5), "quadrature_degree": 1}   # the trapezoidal rule
 # Quantities sampled at the vertices: name -> number of components, in this order.
 SAMPLED = {"r": 3, "tangent": 3, "V": 3, "T": 3, "M": 3, "Omega": 3, "Omega_dot": 3, "omega": 3, "Q": 3,
            "actuation_rate": 1, "eps": 1, "wave": 1}
@@ -51,7 +50,8 @@ class FemSpatialSolver:
     def __init__(self, scene: Scene):
         if scene.dim != 3:
             raise ValueError("FemSpatialSolver needs a 3D scene (dim = 3)")
-        require_features(scene, "fem (3D)", ends=True, loads=True, static=True, natural_curvature=True)
+        require_features(scene, "fem (3D)", ends=True, loads=True, static=True, natural_curvature=True,
+                         bending_inertia=True)
         if scene.numerics.fem_elements not in SUPPORTED_ELEMENTS:
             raise UnsupportedScene([f"numerics.fem_elements = {scene.numerics.fem_elements!r}: the 3D FEM offers "
                                     f"{', '.join(SUPPORTED_ELEMENTS)} only (the geodesic rotation is two-node)"],
@@ -89,6 +89,7 @@ class FemSpatialSolver:
             ground_support=ground is not None and ground.support_damping > 0,
             actuation=None if act is None else act.mode,
             rotary_inertia=not end_conditions.is_static(scene),
+            bending_inertia=not end_conditions.is_static(scene) and scene.body.bending_inertia > 0,
             moment_powers=MOMENT_POWERS[scene.body.moment_balance],
             natural_curvature=scene.body.natural_curvature is not None,
             gravity=scene.loads.gravity is not None,
@@ -143,6 +144,7 @@ class FemSpatialSolver:
             "a0": constant(1.0), "omega_coefficients": (constant(0.0), constant(0.0)),
             "m": constant(1.0), "EI": constant(scene.body.EI), "GJ": constant(scene.body.torsion_stiffness),
             "alpha": constant(scene.body.alpha), "J": constant(scene.body.polar_inertia),
+            "I": constant(scene.body.bending_inertia),
             "compliance": constant(scene.body.compliance), "alpha_axial": constant(scene.body.alpha_axial),
             "kappa2": constant(ground.kappa2 if ground else 0.0),
             "kappa1_forward": constant(ground.forward_ratio if ground else 0.0),
@@ -163,11 +165,11 @@ class FemSpatialSolver:
                 self.c[f"force_{name}"], self.c[f"moment_{name}"] = vector(), vector()
         self._geometry = (self.xi, 1.0 / self.xi.dx(0))
         self._past = {"history": self.history, "rate_history": self.rate_history,
-                      "curvature_history": self.curvature_history, "twist_history": self.spin_history[0],
+                      "curvature_history": self.curvature_history, "spin_history": self.spin_history,
                       "quaternions": (ufl.split(self.u_now)[form.QUATERNION], ufl.split(self.u_old)[form.QUATERNION]),
                       "wave": self.wave}
         dx = ufl.dx(metadata={"quadrature_degree": 3})    # as the planar P1 form: two Gauss points
-        dv = ufl.dx(metadata=VERTEX_RULE)
+        dv = compat.vertex_measure()
         residual = form.spatial_rod_residual(self.u, ufl.TestFunction(self.W), self._past, self.c, self.terms, dx,
                                              dv, self._geometry, ds)
         jacobian = ufl.derivative(residual, self.u, ufl.TrialFunction(self.W))
@@ -203,8 +205,13 @@ class FemSpatialSolver:
             target.x.array[self.quaternion_dofs] = quaternions.ravel()
         if not self.static:
             self.rate_now.x.array[self.position_dofs] = initial_velocity(scene, coords).ravel()
-            spin = np.zeros((self.spin_space.tabulate_dof_coordinates().shape[0], 3))
-            spin[:, 0] = initial_twist_rate(scene, self.spin_space.tabulate_dof_coordinates()[:, 0])
+            spin_coords = self.spin_space.tabulate_dof_coordinates()[:, 0]
+            if self.terms.bending_inertia:   # every component of ω has inertia: start consistent with V
+                frames = C_matrices(initial_quaternions(scene, spin_coords))
+                spin = np.einsum("nij,nj->ni", frames, initial_angular_velocity(scene, spin_coords))
+            else:                            # only ω_τ has: keep the box method's start exactly
+                spin = np.zeros((spin_coords.size, 3))
+                spin[:, 0] = initial_twist_rate(scene, spin_coords)
             self.spin_now.x.array[:] = spin.ravel()
         self.curvature_now.interpolate(self._curvature_expression)     # of u: the initial shape
         self.curvature_old.x.array[:] = self.curvature_now.x.array
