@@ -27,8 +27,6 @@ updates constants and history arrays.
 """
 from __future__ import annotations
 
-import time as wallclock
-from collections import defaultdict
 
 import numpy as np
 import ufl
@@ -37,13 +35,12 @@ from forms.planar_rod import PlanarRodTerms, planar_rod_residual
 from fem_rod.initial import (end_positions, initial_angles, initial_angular_velocity, initial_positions,
                              initial_velocity, natural_curvature)
 from fem_rod.physics import ends as end_conditions
-from fem_rod.physics.actuation import wave as actuation_wave
 from fem_rod.physics.friction import friction_local
 from fem_rod.scene.model import Scene
 from fem_rod.solvers.base import Sample, StepReport, require_features
 from fem_rod.solvers.fem import compat, snes as newton
+from fem_rod.solvers.fem.stepping import FemStepping
 from fem_rod.solvers.state import predictor_change
-from fem_rod.time_schemes import get_scheme
 
 PETSc = compat.PETSc
 # Element layout: (degree of r, θ, M; degree of the discontinuous force and strain).
@@ -54,7 +51,7 @@ SAMPLED = ("rx", "ry", "theta", "M", "Nx", "Ny", "curvature", "vx", "vy", "theta
            "eps", "wave")
 
 
-class FemPlanarSolver:
+class FemPlanarSolver(FemStepping):
     name = "fem"
 
     def __init__(self, scene: Scene):
@@ -62,26 +59,8 @@ class FemPlanarSolver:
             raise ValueError("FemPlanarSolver needs a planar scene (dim = 2)")
         require_features(scene, "fem", ends=True, loads=True, static=True, natural_curvature=True,
                          bending_inertia=True)
-        self.scene = scene
-        self.static = end_conditions.is_static(scene)
-        self.scheme = get_scheme(scene.numerics.scheme)
         self.degree, self.force_degree = LAYOUTS[scene.numerics.fem_elements]
-        n_nodes = scene.numerics.N
-        self.s = np.linspace(0.0, 1.0, n_nodes)
-        self.mesh = compat.create_interval(n_nodes - 1)
-        self.terms = self._terms(scene)
-        self._build_space()
-        self._build_forms()
-        self._build_snes()
-        self._set_initial_state()
-        self._find_held_dofs()
-        if self._held_rows.size:
-            compat.allow_identity_rows(self._A)
-        self.time = 0.0
-        self._dt_previous: float | None = None
-        self._have_previous = False
-        self.newton_iterations = 0
-        self.timers: dict[str, float] = defaultdict(float)   # seconds: residual, jacobian, snes, step, sample
+        self._set_up(scene)
 
     # -- setup ---------------------------------------------------------
     @staticmethod
@@ -101,7 +80,7 @@ class FemPlanarSolver:
                             else end.load for _, end in end_conditions.ends_of(scene)),
             bending_inertia=not end_conditions.is_static(scene) and scene.body.bending_inertia > 0)
 
-    def _build_space(self) -> None:
+    def _build_spaces(self) -> None:
         k, kf, mesh = self.degree, self.force_degree, self.mesh
         elements = [compat.element(mesh, "Lagrange", k, (2,)), compat.element(mesh, "Lagrange", k),
                     compat.element(mesh, "DG", kf, (2,)), compat.element(mesh, "Lagrange", k)]
@@ -153,15 +132,6 @@ class FemPlanarSolver:
         self._residual_form = compat.compile_form(residual)
         self._jacobian_form = compat.compile_form(jacobian)
         self._build_sampler()
-
-    def _build_snes(self) -> None:
-        self.linear_solver = self.scene.numerics.linear_solver
-        self._x = compat.petsc_vector(self.u)
-        self._iterate = self._x.duplicate()     # SNES must not iterate on u's own vector
-        self._b = compat.create_vector(self._residual_form, self.W)
-        self._A = compat.create_matrix(self._jacobian_form)
-        self.snes = newton.build_snes(newton.newton_settings(self.scene.numerics, self.linear_solver),
-                                      self._assemble_residual, self._assemble_jacobian, self._b, self._A)
 
     def _set_initial_state(self) -> None:
         scene = self.scene
@@ -226,105 +196,32 @@ class FemPlanarSolver:
         pc.setType("lu")
         pc.setFactorSolverType("mumps")
 
-    # -- SNES callbacks ------------------------------------------------
-    def _load(self, x) -> None:
-        x.copy(self._x)
-        self._x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-
-    def _assemble_residual(self, snes, x, b) -> None:
-        started = wallclock.perf_counter()
-        self._load(x)
-        compat.assemble_vector_into(b, self._residual_form)
-        if self._held_rows.size:
-            compat.replace_rows(b, self._held_rows, x.getValues(self._held_rows) - self._held_values)
-        self.timers["residual"] += wallclock.perf_counter() - started
-
-    def _assemble_jacobian(self, snes, x, A, P) -> None:
-        started = wallclock.perf_counter()
-        self._load(x)
-        compat.assemble_matrix_into(A, self._jacobian_form)
-        compat.identity_rows(A, self._held_rows)
-        self.timers["jacobian"] += wallclock.perf_counter() - started
-
-    # -- stepping ------------------------------------------------------
-    def _update_wave(self, t: float) -> None:
-        act = self.scene.actuation
-        if act is not None:
-            self.wave.x.array[:] = actuation_wave(act, self._wave_points, t)
-
-    def try_step(self, t_new: float) -> StepReport:
-        started = wallclock.perf_counter()
-        try:
-            return self._step(t_new)
-        finally:
-            self.timers["step"] += wallclock.perf_counter() - started
-
     def _step(self, t_new: float) -> StepReport:
         dt = t_new - self.time
-        previous = self._dt_previous if self._have_previous else None
-        if self.static:   # no inertia, no damping: a0 = 0 and no history
-            a0, a1, a2 = 0.0, 0.0, 0.0
-        else:
-            a0, a1, a2 = self.scheme.coefficients(dt, previous)
-        self.c["a0"].value = a0 / dt
-        history = a1 * self.u_now.x.array + (a2 * self.u_old.x.array if a2 else 0.0)
-        rate_history = a1 * self.rate_now.x.array + (a2 * self.rate_old.x.array if a2 else 0.0)
-        self.history.x.array[:] = history / dt
-        self.rate_history.x.array[:] = rate_history / dt
+        a0, a1, a2 = self._coefficients(dt)
+        self._set_histories(a1, a2, dt)
         self._update_wave(t_new)
         self._update_ends_and_loads(t_new)
-        if self.static and previous is not None:   # predictor: linear in λ
-            self.u.x.array[:] = self.u_now.x.array + (dt / previous) * (self.u_now.x.array - self.u_old.x.array)
-        else:
-            self.u.x.array[:] = self.u_now.x.array + dt * self.rate_now.x.array   # predictor
-        self.u.x.array[self._held_rows] = self._held_values
-        predicted = self.u.x.array[self._kinematic_dofs].copy()
-        self._x.copy(self._iterate)
-        solve_started = wallclock.perf_counter()
-        self.snes.solve(None, self._iterate)
-        self.timers["snes"] += wallclock.perf_counter() - solve_started
-        reason = self.snes.getConvergedReason()
-        iterations = self.snes.getIterationNumber()
-        self.newton_iterations += iterations
-        residual = self.snes.getFunctionNorm()
+        predicted = self._predict(dt)[self._kinematic_dofs]
+        reason, iterations, residual = self._solve(self.snes)
         if reason == PETSc.SNES.ConvergedReason.DIVERGED_LINEAR_SOLVE and self.linear_solver != "mumps":
             self._switch_to_mumps()
             return StepReport(False, iterations, "PETSc LU failed; switched to MUMPS", residual)
         if reason <= 0:
             return StepReport(False, iterations, f"SNES diverged ({newton.reason_name(reason)})", residual)
-        self._iterate.copy(self._x)
-        self.u.x.scatter_forward()
-        if not np.all(np.isfinite(self.u.x.array)):
-            return StepReport(False, iterations, "SNES returned a non-finite state", residual)
-        rate = (a0 / dt) * self.u.x.array + self.history.x.array
-        self.u_old.x.array[:] = self.u_now.x.array
-        self.rate_old.x.array[:] = self.rate_now.x.array
-        self.u_now.x.array[:] = self.u.x.array
-        self.rate_now.x.array[:] = rate
-        self._have_previous = True
-        self._dt_previous = dt
-        self.time = t_new
+        failed = self._take_solution(iterations, residual)
+        if failed:
+            return failed
+        self._shift_levels(t_new, dt, a0)
         error = predictor_change(self.u.x.array[self._kinematic_dofs], predicted)
         return StepReport(True, iterations, f"SNES converged ({newton.reason_name(reason)})", residual, error)
 
     # -- state ---------------------------------------------------------
     def get_state(self) -> dict:
-        return {"u_now": self.u_now.x.array.copy(), "u_old": self.u_old.x.array.copy(),
-                "rate_now": self.rate_now.x.array.copy(), "rate_old": self.rate_old.x.array.copy(),
-                "time": np.array(self.time), "newton_iterations": np.array(self.newton_iterations),
-                "dt_previous": np.array(np.nan if self._dt_previous is None else self._dt_previous),
-                "have_previous": np.array(self._have_previous),
-                "mumps": np.array(self.linear_solver == "mumps")}
+        return {**super().get_state(), "mumps": np.array(self.linear_solver == "mumps")}
 
     def set_state(self, state: dict) -> None:
-        for name in ("u_now", "u_old", "rate_now", "rate_old"):
-            getattr(self, name).x.array[:] = state[name]
-        self.u.x.array[:] = state["u_now"]
-        self.time = float(state["time"])
-        self.newton_iterations = int(state["newton_iterations"])
-        dt_previous = float(state["dt_previous"])
-        self._dt_previous = None if np.isnan(dt_previous) else dt_previous
-        self._have_previous = bool(state["have_previous"])
+        super().set_state(state)
         if bool(state["mumps"]) and self.linear_solver != "mumps":
             self._switch_to_mumps()
 
@@ -344,13 +241,6 @@ class FemPlanarSolver:
         node = np.rint(coords * (self.s.size - 1)).astype(int)
         self._sample_node = node
         self._sample_count = np.bincount(node, minlength=self.s.size).astype(float)
-
-    def sample(self) -> Sample:
-        started = wallclock.perf_counter()
-        try:
-            return self._sample()
-        finally:
-            self.timers["sample"] += wallclock.perf_counter() - started
 
     def _sample(self) -> Sample:
         self._sample_function.interpolate(self._sample_expression)

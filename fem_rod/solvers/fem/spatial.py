@@ -17,8 +17,6 @@ built once; a step only updates constants and coefficient arrays.
 """
 from __future__ import annotations
 
-import time as wallclock
-from collections import defaultdict
 
 import numpy as np
 import ufl
@@ -33,8 +31,8 @@ from fem_rod.physics.rotations import C_matrices
 from fem_rod.scene.model import Scene
 from fem_rod.solvers.base import Sample, StepReport, UnsupportedScene, require_features
 from fem_rod.solvers.fem import compat, snes as newton
+from fem_rod.solvers.fem.stepping import FemStepping
 from fem_rod.solvers.state import predictor_change
-from fem_rod.time_schemes import get_scheme
 
 PETSc = compat.PETSc
 MOMENT_POWERS = {"tjavaras": (3, 2), "kirchhoff": (1, 0)}
@@ -44,7 +42,7 @@ SAMPLED = {"r": 3, "tangent": 3, "V": 3, "T": 3, "M": 3, "Omega": 3, "Omega_dot"
 SUPPORTED_ELEMENTS = ("P1-DG0",)
 
 
-class FemSpatialSolver:
+class FemSpatialSolver(FemStepping):
     name = "fem"
 
     def __init__(self, scene: Scene):
@@ -56,25 +54,7 @@ class FemSpatialSolver:
             raise UnsupportedScene([f"numerics.fem_elements = {scene.numerics.fem_elements!r}: the 3D FEM offers "
                                     f"{', '.join(SUPPORTED_ELEMENTS)} only (the geodesic rotation is two-node)"],
                                    "scene for the fem solver")
-        self.scene = scene
-        self.static = end_conditions.is_static(scene)
-        self.scheme = get_scheme(scene.numerics.scheme)
-        n_nodes = scene.numerics.N
-        self.s = np.linspace(0.0, 1.0, n_nodes)
-        self.mesh = compat.create_interval(n_nodes - 1)
-        self.terms = self._terms(scene)
-        self._build_spaces()
-        self._build_forms()
-        self._build_snes()
-        self._set_initial_state()
-        self._find_held_dofs()
-        if self._held_rows.size:
-            compat.allow_identity_rows(self._A)
-        self.time = 0.0
-        self._dt_previous: float | None = None
-        self._have_previous = False
-        self.newton_iterations = 0
-        self.timers: dict[str, float] = defaultdict(float)   # seconds: residual, jacobian, snes, step, sample
+        self._set_up(scene)
 
     # -- setup ---------------------------------------------------------
     @staticmethod
@@ -182,18 +162,9 @@ class FemSpatialSolver:
         self._build_sampler()
 
     def _build_snes(self) -> None:
-        self.linear_solver = self.scene.numerics.linear_solver
-        self._x = compat.petsc_vector(self.u)
-        self._iterate = self._x.duplicate()     # SNES must not iterate on u's own vector
-        self._b = compat.create_vector(self._residual_form, self.W)
-        self._A = compat.create_matrix(self._jacobian_form)
-        self.snes = self._new_snes(self.linear_solver)
+        super()._build_snes()
         self._mumps_snes = self.snes if self.linear_solver == "mumps" else None
         self.mumps_fallbacks = 0
-
-    def _new_snes(self, linear_solver: str):
-        return newton.build_snes(newton.newton_settings(self.scene.numerics, linear_solver),
-                                 self._assemble_residual, self._assemble_jacobian, self._b, self._A)
 
     def _set_initial_state(self) -> None:
         """Straight (or natural) start: positions, frames, velocity, the spin about τ and the curvature levels."""
@@ -259,68 +230,22 @@ class FemSpatialSolver:
             self.c[f"force_{name}"].value[:] = force
             self.c[f"moment_{name}"].value[:] = moment
 
-    # -- SNES callbacks ------------------------------------------------
-    def _load(self, x) -> None:
-        x.copy(self._x)
-        self._x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-
-    def _assemble_residual(self, snes, x, b) -> None:
-        started = wallclock.perf_counter()
-        self._load(x)
-        compat.assemble_vector_into(b, self._residual_form)
-        if self._held_rows.size:
-            compat.replace_rows(b, self._held_rows, x.getValues(self._held_rows) - self._held_values)
-        self.timers["residual"] += wallclock.perf_counter() - started
-
-    def _assemble_jacobian(self, snes, x, A, P) -> None:
-        started = wallclock.perf_counter()
-        self._load(x)
-        compat.assemble_matrix_into(A, self._jacobian_form)
-        compat.identity_rows(A, self._held_rows)
-        self.timers["jacobian"] += wallclock.perf_counter() - started
-
-    # -- stepping ------------------------------------------------------
-    def _update_wave(self, t: float) -> None:
-        act = self.scene.actuation
-        if act is not None:
-            self.wave.x.array[:] = actuation_wave(act, self._wave_points, t)
-
-    def try_step(self, t_new: float) -> StepReport:
-        started = wallclock.perf_counter()
-        try:
-            return self._step(t_new)
-        finally:
-            self.timers["step"] += wallclock.perf_counter() - started
-
-    def _set_scheme(self, dt: float) -> tuple[float, float, float]:
-        """BDF coefficients of this step into the constants and history coefficients."""
-        previous = self._dt_previous if self._have_previous else None
-        if self.static:   # no inertia, no damping: a0 = 0 and no history
-            a0, a1, a2 = 0.0, 0.0, 0.0
-        else:
-            a0, a1, a2 = self.scheme.coefficients(dt, previous)
-        self.c["a0"].value = a0 / dt
+    def _set_scheme(self, dt: float) -> float:
+        """BDF coefficients of this step into the constants and every history; returns a0."""
+        a0, a1, a2 = self._coefficients(dt)
         self.c["omega_coefficients"][0].value = a1 / dt
         self.c["omega_coefficients"][1].value = a2 / dt
-        combine = lambda now, old: (a1 * now.x.array + (a2 * old.x.array if a2 else 0.0)) / dt  # noqa: E731
-        self.history.x.array[:] = combine(self.u_now, self.u_old)
-        self.rate_history.x.array[:] = combine(self.rate_now, self.rate_old)
-        self.curvature_history.x.array[:] = combine(self.curvature_now, self.curvature_old)
-        self.spin_history.x.array[:] = combine(self.spin_now, self.spin_old)
-        return a0, a1, a2
+        self._set_histories(a1, a2, dt)
+        self.curvature_history.x.array[:] = self._history(self.curvature_now, self.curvature_old, a1, a2, dt)
+        self.spin_history.x.array[:] = self._history(self.spin_now, self.spin_old, a1, a2, dt)
+        return a0
 
     def _step(self, t_new: float) -> StepReport:
         dt = t_new - self.time
-        a0, _, _ = self._set_scheme(dt)
+        a0 = self._set_scheme(dt)
         self._update_wave(t_new)
         self._update_ends_and_loads(t_new)
-        if self.static and self._have_previous:   # predictor: linear in λ
-            self.u.x.array[:] = self.u_now.x.array + (dt / self._dt_previous) * (
-                self.u_now.x.array - self.u_old.x.array)
-        else:
-            self.u.x.array[:] = self.u_now.x.array + dt * self.rate_now.x.array
-        self.u.x.array[self._held_rows] = self._held_values
-        predictor = self.u.x.array.copy()
+        predictor = self._predict(dt)
         predicted = predictor[self._kinematic_dofs]
         reason, iterations, residual = self._solve(self.snes)
         how = ""
@@ -337,23 +262,12 @@ class FemSpatialSolver:
             how = " with MUMPS (PETSc's LU met a zero pivot)"
         if reason <= 0:
             return StepReport(False, iterations, f"SNES diverged ({newton.reason_name(reason)}){how}", residual)
-        self._iterate.copy(self._x)
-        self.u.x.scatter_forward()
-        if not np.all(np.isfinite(self.u.x.array)):
-            return StepReport(False, iterations, "SNES returned a non-finite state", residual)
+        failed = self._take_solution(iterations, residual)
+        if failed:
+            return failed
         error = predictor_change(self.u.x.array[self._kinematic_dofs], predicted)
         self._accept(t_new, dt, a0)
         return StepReport(True, iterations, f"SNES converged ({newton.reason_name(reason)}){how}", residual, error)
-
-    def _solve(self, snes) -> tuple[int, int, float]:
-        """Newton from the predictor in ``u``: (converged reason, iterations, residual norm)."""
-        self._x.copy(self._iterate)
-        started = wallclock.perf_counter()
-        snes.solve(None, self._iterate)
-        self.timers["snes"] += wallclock.perf_counter() - started
-        iterations = snes.getIterationNumber()
-        self.newton_iterations += iterations
-        return snes.getConvergedReason(), iterations, snes.getFunctionNorm()
 
     def _accept(self, t_new: float, dt: float, a0: float) -> None:
         """Shift the levels: the new curvature and spin are evaluated before the old quaternions go."""
@@ -363,35 +277,10 @@ class FemSpatialSolver:
         self.curvature_rate.x.array[:] = (a0 / dt) * curvature.x.array + self.curvature_history.x.array
         self.curvature_old, self.curvature_now = self.curvature_now, curvature
         self.spin_old, self.spin_now = self.spin_now, spin
-        rate = (a0 / dt) * self.u.x.array + self.history.x.array
-        self.u_old.x.array[:] = self.u_now.x.array
-        self.rate_old.x.array[:] = self.rate_now.x.array
-        self.u_now.x.array[:] = self.u.x.array
-        self.rate_now.x.array[:] = rate
-        self._have_previous = True
-        self._dt_previous = dt
-        self.time = t_new
+        self._shift_levels(t_new, dt, a0)
 
     # -- state ---------------------------------------------------------
-    LEVELS = ("u_now", "u_old", "rate_now", "rate_old", "curvature_now", "curvature_old", "curvature_rate", "spin_now",
-              "spin_old")
-
-    def get_state(self) -> dict:
-        state = {name: getattr(self, name).x.array.copy() for name in self.LEVELS}
-        state.update({"time": np.array(self.time), "newton_iterations": np.array(self.newton_iterations),
-                      "dt_previous": np.array(np.nan if self._dt_previous is None else self._dt_previous),
-                      "have_previous": np.array(self._have_previous)})
-        return state
-
-    def set_state(self, state: dict) -> None:
-        for name in self.LEVELS:
-            getattr(self, name).x.array[:] = state[name]
-        self.u.x.array[:] = state["u_now"]
-        self.time = float(state["time"])
-        self.newton_iterations = int(state["newton_iterations"])
-        dt_previous = float(state["dt_previous"])
-        self._dt_previous = None if np.isnan(dt_previous) else dt_previous
-        self._have_previous = bool(state["have_previous"])
+    LEVELS = FemStepping.LEVELS + ("curvature_now", "curvature_old", "curvature_rate", "spin_now", "spin_old")
 
     # -- output --------------------------------------------------------
     def _build_sampler(self) -> None:
@@ -426,13 +315,6 @@ class FemSpatialSolver:
         self._sample_node = np.rint(coords * (self.s.size - 1)).astype(int)
         self._sample_count = np.bincount(self._sample_node, minlength=self.s.size).astype(float)
         self._sample_width = len(components)
-
-    def sample(self) -> Sample:
-        started = wallclock.perf_counter()
-        try:
-            return self._sample()
-        finally:
-            self.timers["sample"] += wallclock.perf_counter() - started
 
     def _sample(self) -> Sample:
         self._sampled_curvature.x.array[:] = self.curvature_now.x.array
