@@ -39,8 +39,10 @@ from scipy.optimize import anderson
 
 try:
     from scipy.optimize import NoConvergence
-except ImportError:  # scipy < 1.11 keeps it in the nonlin module
-    from scipy.optimize.nonlin import NoConvergence
+except ImportError:  # scipy < 1.11 keeps it in the nonlin module (and warns that it moves)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        from scipy.optimize.nonlin import NoConvergence
 
 from fem_rod.observables.gait import GaitMetrics, measure_gait
 from fem_rod.scene.model import Scene
