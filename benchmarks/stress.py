@@ -7,7 +7,11 @@ the table gives: whether it completed, Newton iterations per step, rejected
 balance is exact up to the scheme), and the stride against a refined reference
 of the same case (2N nodes, dt/2). A case that fails says why.
 
-    python benchmarks/stress.py [--solvers box,fem] [--periods 5] [--markdown docs/stress.md]
+    python benchmarks/stress.py [--solvers box,fem] [--periods 5] [--set dim=3] [--markdown docs/stress.md]
+
+``--set`` applies further overrides to every case (``--set dim=3`` runs the suite on the
+3D solvers). ``--markdown FILE`` writes the table into the section "The table" of FILE
+(or "The table, <overrides>" with ``--set``), replacing that section only.
 """
 from __future__ import annotations
 
@@ -38,8 +42,8 @@ def refined(overrides: list[str], scene) -> list[str]:
     return overrides + [f"N={2 * scene.numerics.N - 1}", f"dt={scene.numerics.dt / 2}"]
 
 
-def run_case(solver: str, overrides: list[str], periods: float, reference: bool) -> dict:
-    scene = load_scene(NOMINAL, BASE + overrides + [f"periods={periods}", "run.measure_periods=1"])
+def run_case(solver: str, overrides: list[str], periods: float, reference: bool, common: list[str]) -> dict:
+    scene = load_scene(NOMINAL, BASE + common + overrides + [f"periods={periods}", "run.measure_periods=1"])
     started = time.perf_counter()
     result = simulate(scene, solver)
     row = {"solver": solver, "case": " ".join(o.split("=")[0].split(".")[-1] + "=" + o.split("=")[1]
@@ -52,8 +56,8 @@ def run_case(solver: str, overrides: list[str], periods: float, reference: bool)
     row["energy_residual"] = energy_budget(result.trajectory, scene).relative_residual()
     row["stride"] = measure_gait(result.trajectory, scene.period, 1).stride
     if reference:
-        fine_scene = load_scene(NOMINAL, BASE + refined(overrides, scene) + [f"periods={periods}",
-                                                                              "run.measure_periods=1"])
+        fine_scene = load_scene(NOMINAL, BASE + common + refined(overrides, scene) + [
+            f"periods={periods}", "run.measure_periods=1"])
         fine = simulate(fine_scene, solver)
         if fine.completed:
             row["reference"] = measure_gait(fine.trajectory, fine_scene.period, 1).stride
@@ -89,7 +93,9 @@ def main() -> None:
     parser.add_argument("--periods", type=float, default=5.0)
     parser.add_argument("--no-reference", action="store_true", help="skip the refined reference runs")
     parser.add_argument("--only", help="comma-separated case groups (EA, EI, alpha, eps_v, kappa1, Q, dt, N)")
-    parser.add_argument("--markdown", type=Path, help="also write the table as Markdown to this file")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="an override for every case, e.g. dim=3")
+    parser.add_argument("--markdown", type=Path, help="also write the table into this Markdown file's section")
     args = parser.parse_args()
     groups = [g for g, _ in CASES] if args.only is None else args.only.split(",")
     rows = []
@@ -98,12 +104,28 @@ def main() -> None:
             if group not in groups:
                 continue
             for overrides in variants:
-                row = run_case(solver, overrides, args.periods, not args.no_reference)
+                row = run_case(solver, overrides, args.periods, not args.no_reference, args.set)
                 rows.append(row)
                 print(format_rows([row], markdown=False).split("\n", 1)[1], flush=True)
     if args.markdown is not None:
-        args.markdown.write_text(f"<!-- python benchmarks/stress.py --periods {args.periods:g} -->\n\n"
-                                 + format_rows(rows, markdown=True) + "\n")
+        title = "The table" + (", " + " ".join(args.set) if args.set else "")
+        command = " ".join(["python benchmarks/stress.py", f"--periods {args.periods:g}",
+                            *(f"--set {o}" for o in args.set)])
+        write_section(args.markdown, title, f"<!-- {command} -->\n\n" + format_rows(rows, markdown=True) + "\n")
+
+
+def write_section(path: Path, title: str, body: str) -> None:
+    """Replace (or append) the section ``## title`` of a Markdown file, up to the next ``## ``."""
+    text = path.read_text() if path.exists() else ""
+    heading = f"## {title}\n"
+    start = text.find(heading)
+    if start < 0:
+        text = text.rstrip("\n") + ("\n\n" if text else "") + heading + "\n" + body
+    else:
+        end = text.find("\n## ", start + len(heading))
+        rest = "" if end < 0 else text[end:]
+        text = text[:start] + heading + "\n" + body + rest
+    path.write_text(text)
 
 
 if __name__ == "__main__":

@@ -557,3 +557,14 @@ def test_the_3d_demo_runs_and_its_solvers_agree(tmp_path):
         for solver in ("box", "fem"):
             assert (tmp_path / f"{name}_{solver}" / "body.pvd").is_file()
     assert (tmp_path / "crawler_out_of_plane.gif").stat().st_size > 0
+
+
+def test_a_fine_mesh_starts_without_exhausting_mumps_workspace():
+    """N = 801 in 3D (about 12k unknowns): at the straight start the zero pivots are delayed and
+    MUMPS's default workspace (+20 %) runs out (INFOG(1) = -9); the solvers give it +200 %."""
+    solver = make_solver("fem", load_scene(SCENES / "nominal.toml", ["dim=3", "N=801", "dt=0.01",
+                                                                     'numerics.linear_solver="mumps"']))
+    report = solver.try_step(0.01)
+    assert report.converged, report.reason
+    factor = solver.snes.getKSP().getPC().getFactorMatrix()
+    assert factor.getMumpsIcntl(14) == 200 and factor.getMumpsInfog(1) == 0

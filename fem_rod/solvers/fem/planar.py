@@ -195,6 +195,7 @@ class FemPlanarSolver(FemStepping):
         pc.reset()                      # the factor package cannot change on a set-up PC
         pc.setType("lu")
         pc.setFactorSolverType("mumps")
+        newton.relax_mumps_workspace(self.snes.getKSP(), self._A)
 
     def _step(self, t_new: float) -> StepReport:
         dt = t_new - self.time

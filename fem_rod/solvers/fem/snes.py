@@ -22,6 +22,7 @@ LINEAR_SOLVERS = {
     "petsc": {"pc_factor_mat_solver_type": "petsc", "pc_factor_mat_ordering_type": "natural",
               "pc_factor_nonzeros_along_diagonal": "1e-12"},
 }
+MUMPS_WORKSPACE_PERCENT = 200
 _instances = itertools.count()
 
 
@@ -51,7 +52,20 @@ def build_snes(settings: dict[str, object], residual, jacobian, b, A, name: str 
     snes.getKSP().setFromOptions()
     for key in settings:   # PETSc 3.18's options table is small and global
         options.delValue(prefix + key)
+    if settings.get("pc_factor_mat_solver_type") == "mumps":
+        relax_mumps_workspace(snes.getKSP(), A)
     return snes
+
+
+def relax_mumps_workspace(ksp, A) -> None:
+    """MUMPS ICNTL(14) = 200 (% extra workspace; default 20): the zero pivots of this saddle
+    point are delayed, and above ~10k unknowns (N ≈ 800 in 3D) the default estimate runs
+    out (INFOG(1) = -9). Set on the factor itself, because MUMPS reads its options at the
+    first factorisation, after the SNES's options have been removed."""
+    ksp.setOperators(A, A)
+    pc = ksp.getPC()
+    pc.setFactorSetUpSolverType()
+    pc.getFactorMatrix().setMumpsIcntl(14, MUMPS_WORKSPACE_PERCENT)
 
 
 def _weakly(method):
