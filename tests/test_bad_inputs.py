@@ -65,7 +65,7 @@ COMMAND_LINES = {
     "convergence two levels": (["convergence", NOMINAL, "--nodes", "10,20"], "at least three levels"),
     "convergence bad numbers": (["convergence", NOMINAL, "--nodes", "a,b,c"], "comma-separated numbers"),
     "steady protocol in 3D": (["run", NOMINAL, "--protocol", "steady", "--set", "dim=3"],
-                              "implemented for the planar box solver only"),
+                              "implemented for planar scenes only"),
 }
 
 

@@ -10,7 +10,7 @@ from fem_rod.observables import measure_gait
 from fem_rod.scene import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.studies.steady import periodic_steady_state
-from tests.conftest import SCENES
+from tests.conftest import SCENES, needs_dolfinx
 
 NOMINAL = SCENES / "nominal.toml"
 COARSE = ["N=21", "dt=0.02"]          # cheap numerics: the comparison is at equal numerics
@@ -46,9 +46,22 @@ def test_cli_steady_protocol_reports_residual(capsys):
     assert len(data["stride_per_period"]) == 4 and max(data["stride_per_period"]) - min(data["stride_per_period"]) < 1e-6
 
 
-def test_steady_protocol_is_refused_for_the_fem_solver():
-    pytest.importorskip("dolfinx")
+@pytest.mark.fem
+@needs_dolfinx
+def test_fem_steady_state_is_the_cycle_of_a_long_fem_run():
+    """α~ = 0.1, κ1 = 0, FEM: the shot cycle's stride equals a 100-period run's to 1e-6
+    (measured -0.6963305260 against -0.6963305290, 4e-9), the 20-period run is 3e-3 off."""
+    scene = load_scene(NOMINAL, COARSE + ["alpha=0.1"])
+    steady = periodic_steady_state(scene, "fem")
+    assert steady.converged and steady.residual < 1e-8, steady.message
+    long_run = simulate(load_scene(NOMINAL, COARSE + ["alpha=0.1", "periods=100"]), "fem")
+    assert steady.gait.stride == pytest.approx(measure_gait(long_run.trajectory, 1.0, 2).stride, rel=1e-6)
+    finite = simulate(scene, "fem")
+    assert abs(measure_gait(finite.trajectory, 1.0, 2).stride / steady.gait.stride - 1) > 1e-3
+
+
+def test_steady_protocol_is_refused_in_3d():
     from fem_rod.solvers.base import UnsupportedScene
 
-    with pytest.raises(UnsupportedScene, match="planar box solver only"):
-        periodic_steady_state(load_scene(NOMINAL, COARSE), "fem")
+    with pytest.raises(UnsupportedScene, match="planar scenes only"):
+        periodic_steady_state(load_scene(NOMINAL, COARSE + ["dim=3"]), "box")

@@ -25,7 +25,8 @@ drift takes thousands of periods); :func:`periodic_steady_state` then follows th
 cycle by continuation in α~ from α~ = 1 (each stage starts from the previous
 cycle, typically 15–40 evaluations).
 
-Supported: the planar box solver (the sweep engine). Other solvers are refused.
+Supported: planar scenes with the box solver (the sweep engine) or the FEM solver
+(:class:`PlanarFemState`); 3D scenes are refused.
 """
 from __future__ import annotations
 
@@ -108,11 +109,68 @@ class PlanarBoxState:
         solver.time = t
 
 
+class PlanarFemState:
+    """Reads and writes the time levels of a :class:`FemPlanarSolver` as one vector.
+
+    The levels ``u_now, u_old`` (fields r, θ, N, M[, ε]) and their BDF rates, moved
+    rigidly into the frame of the newest level: centroid of its nodes at the origin,
+    mean angle zero (positions, forces and their rates rotated, θ shifted).
+    """
+
+    LEVELS = ("u_now", "u_old", "rate_now", "rate_old")
+    POSITION, ANGLE, FORCE = 0, 1, 2
+
+    def __init__(self, solver):
+        self.solver = solver
+        self.fields = solver.field_dofs
+
+    def scales(self) -> np.ndarray:
+        parts = []
+        for name in self.LEVELS:
+            array = getattr(self.solver, name).x.array
+            scale = np.empty(array.size)
+            for dofs in self.fields:
+                scale[dofs] = np.max(np.abs(array[dofs])) + 1e-6
+            parts.append(scale)
+        return np.concatenate(parts)
+
+    def get(self) -> np.ndarray:
+        now = self.solver.u_now.x.array
+        shift = np.mean(now[self.fields[self.ANGLE]])
+        centre = now[self.fields[self.POSITION]].reshape(-1, 2).mean(axis=0)
+        cos, sin = np.cos(shift), np.sin(shift)
+        rotate_back = np.array([[cos, sin], [-sin, cos]])       # R(-shift)
+        parts = []
+        for name in self.LEVELS:
+            array = getattr(self.solver, name).x.array.copy()
+            is_level = name.startswith("u_")
+            for field in (self.POSITION, self.FORCE):
+                dofs = self.fields[field]
+                vectors = array[dofs].reshape(-1, 2)
+                if field == self.POSITION and is_level:
+                    vectors = vectors - centre
+                array[dofs] = (vectors @ rotate_back.T).ravel()
+            if is_level:
+                array[self.fields[self.ANGLE]] -= shift
+            parts.append(array)
+        return np.concatenate(parts)
+
+    def set(self, x: np.ndarray, t: float, dt: float) -> None:
+        solver = self.solver
+        size = solver.u_now.x.array.size
+        for index, name in enumerate(self.LEVELS):
+            getattr(solver, name).x.array[:] = x[index * size:(index + 1) * size]
+        solver.u.x.array[:] = solver.u_now.x.array
+        solver._dt_previous = dt
+        solver._have_previous = True
+        solver.time = t
+
+
 class BudgetExhausted(RuntimeError):
     """The allowed number of period-map evaluations is used up."""
 
 
-ADAPTERS = {"PlanarBoxSolver": PlanarBoxState}
+ADAPTERS = {"PlanarBoxSolver": PlanarBoxState, "FemPlanarSolver": PlanarFemState}
 MAX_SOLVER_FAILURES = 5   # failed period maps tolerated (each restarts from the best iterate)
 ANDERSON_MEMORY = 10   # iterates mixed per step
 ANDERSON_RESTART = 60  # evaluations before the mixing history is cleared
@@ -180,8 +238,8 @@ def shoot_cycle(scene: Scene, solver: str = "box", tol: float = 1e-8, max_evalua
     rod = make_solver(solver, scene)
     adapter_type = ADAPTERS.get(type(rod).__name__)
     if adapter_type is None:
-        raise UnsupportedScene([f"run.protocol = 'steady' is implemented for the planar box solver only "
-                                f"(not {solver!r} with dim = {scene.dim})"], "scene")
+        raise UnsupportedScene([f"run.protocol = 'steady' is implemented for planar scenes only, with the "
+                                f"box or fem solver (not {solver!r} with dim = {scene.dim})"], "scene")
     if start is not None:
         one_period = scene.run.model_copy(update={"periods": 1.0})
         transient = simulate(scene.model_copy(update={"run": one_period}), rod, progress=progress)

@@ -89,6 +89,8 @@ class FemPlanarSolver(FemStepping):
         self.W = compat.function_space(mesh, compat.mixed_element(elements))
         self.position_space, self.position_dofs = compat.collapse(self.W.sub(0))
         self.angle_space, self.angle_dofs = compat.collapse(self.W.sub(1))
+        # dofs (into W) of every field: r, θ, N, M[, ε]
+        self.field_dofs = [np.asarray(compat.collapse(self.W.sub(i))[1]) for i in range(len(elements))]
         # position and angle: the fields whose change from the predictor measures a step's error
         self._kinematic_dofs = np.concatenate([self.position_dofs, self.angle_dofs])
         make = lambda: compat.dolfinx.fem.Function(self.W)  # noqa: E731
