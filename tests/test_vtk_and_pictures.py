@@ -47,11 +47,13 @@ def test_animate_writes_gif_and_figure(tmp_path):
     assert figure.ndim == 3 and figure.shape[0] > 1000
 
 
-def test_vtk_and_animation_in_3d(tmp_path):
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_vtk_and_animation_in_3d(tmp_path, solver):
     import imageio.v3 as iio
 
     scene = str(SCENES / "tumbling_rod_3d.toml")
-    assert main(["run", scene, "--periods", "0.5", "--quiet", "--out", str(tmp_path), "--vtk", "--vtk-every", "20"]) == 0
+    assert main(["run", scene, "--solver", solver, "--periods", "0.5", "--quiet", "--out", str(tmp_path), "--vtk",
+                 "--vtk-every", "20"]) == 0
     _, traj, _ = read_result(tmp_path / "result.npz")
     series = read_pvd(tmp_path / "vtk" / "body.pvd")
     last_time, last = series[-1]
@@ -64,8 +66,10 @@ def test_vtk_and_animation_in_3d(tmp_path):
 
 @pytest.mark.parametrize("name", ["tumbling_rod_3d", "crawler_out_of_plane_3d", "bent_cantilever_3d",
                                   "cantilever_end_moment", "cantilever_tip_load"])
-def test_demo_scenes_run(name, capsys):
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_demo_scenes_run(name, solver, capsys):
     import json
 
-    assert main(["run", str(SCENES / f"{name}.toml"), "--json", "--periods", "1", "--set", "run.measure_periods=1"]) == 0
+    assert main(["run", str(SCENES / f"{name}.toml"), "--solver", solver, "--json", "--periods", "1",
+                 "--set", "run.measure_periods=1"]) == 0
     assert json.loads(capsys.readouterr().out)["status"] == "completed"
