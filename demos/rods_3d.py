@@ -129,9 +129,17 @@ for solver in SOLVERS:
     crawler = (scene, traj)
 # -
 
-# The two solvers' strides differ by about 1.5 % at the scene's N = 50: the roll
-# of the body about its axis is weakly held by the small polar inertia J, which
-# makes this gait sensitive to the discretisation (`docs/box_method.md`).
+# Read these strides as a demonstration, not as converged numbers. Nothing resists
+# the roll of the body about its own axis (the torque is fixed to the material
+# frame; no contact moment), so the roll drifts from period to period and with it
+# the gait: the last four periods' strides spread by 10 %, and the measured stride
+# moves with the discretisation at the 5 % level. Measured (10 periods, last 4):
+# box −0.587, −0.575, −0.549, −0.578 at (N, Δt) = (50, 0.02), (100, 0.01),
+# (200, 0.005), (400, 0.005); FEM −0.595, −0.577, −0.577 at the first three. A
+# larger polar inertia (`body.rotary_inertia = 0.01`) does not settle it within
+# 10 periods (box −0.555, −0.560, −0.528). Converged 3D comparisons of the two
+# solvers are in `tests/test_fem_spatial.py` (half a period, J = 0.01, no support:
+# second order).
 
 # +
 try:

@@ -435,3 +435,6 @@ def test_the_plane_carries_the_body():
     rate = -np.polyfit(traj.t[5:20], np.log(v_z[5:20]), 1)[0]
     assert rate == pytest.approx(c, rel=0.05)
     assert abs(traj["r"][-1, :, 2].mean() - 0.5 / c) < 0.05 * 0.5 / c   # the body sinks back by v0 m/c at most
+    # the sampled ground force carries the support, e (f - c V_z k), as the rows do (energy budgets use it)
+    stretch = 1.0 + traj["eps"]
+    np.testing.assert_allclose(traj["F"][..., 2], -c * stretch * traj["V"][..., 2], rtol=1e-12, atol=1e-14)

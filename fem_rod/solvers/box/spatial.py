@@ -286,6 +286,10 @@ class SpatialBoxSolver(BoxLevels):
             f_t, f_n = friction_local(y[:, eq.V_TAN], v_normal, g.kappa2, g.forward_ratio, g.backward_ratio,
                                       g.eps_v)
             force = stretch[:, None] * (f_t[:, None] * np.array([1.0, 0.0, 0.0]) + f_n[:, None] * normal_local)
+        ground_force = glob(force)
+        if self.scene.ground is not None and self.scene.ground.support_damping > 0:   # as in the rows: e (f - c V_z k)
+            velocity_z = glob(y[:, eq.VELOCITY])[:, 2]
+            ground_force[:, 2] -= stretch * self.scene.ground.support_damping * velocity_z
         if self.scene.actuation is not None and self.scene.actuation.mode != "torque":
             power = np.einsum("ni,ni->n", active, curvature_rate)
         else:
@@ -301,7 +305,7 @@ class SpatialBoxSolver(BoxLevels):
             "Omega_dot": glob(curvature_rate),
             "omega": glob(level.omega),
             "Q": glob(torque_eff),
-            "F": glob(force),
+            "F": ground_force,
             "eps": level.eps.copy(),
             "muscle_power": power,
         }
