@@ -65,6 +65,19 @@ def test_pinned_pinned_rayleigh_beam_frequencies(dim, direction, mode):
 
 @pytest.mark.fem
 @needs_dolfinx
+def test_rayleigh_beam_with_p2_elements():
+    """P2-DG1 (the inertia on the Gauss rule, N = 26, dt = T/100): mode 2 within 1.3e-3 (measured)."""
+    wavenumber = 2 * np.pi
+    omega = np.sqrt(wavenumber ** 4 / (1.0 + BENDING_INERTIA * wavenumber ** 2))
+    period = 2 * np.pi / omega
+    traj, _ = run(2, ['numerics.fem_elements="P2-DG1"'], body={"EI": 1.0, "EA": 1e4, "bending_inertia": BENDING_INERTIA},
+                  ends={"tail": "pinned", "head": "pinned"}, initial={"mode": 2, "mode_velocity": 1e-4},
+                  numerics={"N": 26, "dt": period / 100}, run={"periods": 3 * period})
+    assert fitted_frequency(traj, 1, np.sin(wavenumber * traj.s), omega) == pytest.approx(omega, rel=2e-3)
+
+
+@pytest.mark.fem
+@needs_dolfinx
 def test_planar_crawler_with_bending_inertia_is_the_same_in_3d():
     """The nominal crawler (N = 21, two periods) with I = 0.01: every field of dim = 3 within Newton's
     tolerance of dim = 2 (as without I, tests/test_ends_and_loads.py), and I changes the gait."""
