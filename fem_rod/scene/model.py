@@ -18,6 +18,10 @@ from typing import Literal, Optional
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
 
+# (1+ε) powers (pT, pQ) of the moment balance: Tjavaras' (1+ε)³ τ×T + (1+ε)² Q, or Kirchhoff's.
+MOMENT_POWERS = {"tjavaras": (3, 2), "kirchhoff": (1, 0)}
+
+
 class StrictModel(BaseModel):
     """Base of every scene section: unknown keys, NaN/inf and wrong types are errors."""
 
@@ -64,6 +68,11 @@ class Body(StrictModel):
     def polar_inertia(self) -> float:
         """J~ about τ: ``rotary_inertia``, or radius²/2 of a solid circular section."""
         return 0.5 * self.radius ** 2 if self.rotary_inertia is None else self.rotary_inertia
+
+    @property
+    def moment_powers(self) -> tuple[int, int]:
+        """(pT, pQ): the (1+ε) powers of τ × T and Q in the moment balance (MODEL.md §3)."""
+        return MOMENT_POWERS[self.moment_balance]
 
     @property
     def compliance(self) -> float:

@@ -45,7 +45,6 @@ from fem_rod.solvers.state import predictor_change
 PETSc = compat.PETSc
 # Element layout: (degree of r, θ, M; degree of the discontinuous force and strain).
 LAYOUTS = {"P1-DG0": (1, 0), "P2-DG1": (2, 1)}
-MOMENT_POWERS = {"tjavaras": (3, 2), "kirchhoff": (1, 0)}
 # Quantities sampled at the vertices, in this order (see _sample_expression).
 SAMPLED = ("rx", "ry", "theta", "M", "Nx", "Ny", "curvature", "vx", "vy", "theta_rate", "curvature_rate",
            "eps", "wave")
@@ -73,7 +72,7 @@ class FemPlanarSolver(FemStepping):
             ground=ground is not None,
             directional_friction=ground is not None and ground.forward_ratio != ground.backward_ratio,
             actuation=None if act is None else act.mode,
-            moment_powers=MOMENT_POWERS[scene.body.moment_balance],
+            moment_powers=scene.body.moment_powers,
             natural_curvature=scene.body.natural_curvature is not None,
             gravity=scene.loads.gravity is not None,
             end_loads=tuple(None if end_conditions.holds_orientation(end) or (end.force is None and end.moment is None)

@@ -35,7 +35,6 @@ from fem_rod.solvers.fem.stepping import FemStepping
 from fem_rod.solvers.state import predictor_change
 
 PETSc = compat.PETSc
-MOMENT_POWERS = {"tjavaras": (3, 2), "kirchhoff": (1, 0)}
 # Quantities sampled at the vertices: name -> number of components, in this order.
 SAMPLED = {"r": 3, "tangent": 3, "V": 3, "T": 3, "M": 3, "Omega": 3, "Omega_dot": 3, "omega": 3, "Q": 3,
            "actuation_rate": 1, "eps": 1, "wave": 1}
@@ -70,7 +69,7 @@ class FemSpatialSolver(FemStepping):
             actuation=None if act is None else act.mode,
             rotary_inertia=not end_conditions.is_static(scene),
             bending_inertia=not end_conditions.is_static(scene) and scene.body.bending_inertia > 0,
-            moment_powers=MOMENT_POWERS[scene.body.moment_balance],
+            moment_powers=scene.body.moment_powers,
             natural_curvature=scene.body.natural_curvature is not None,
             gravity=scene.loads.gravity is not None,
             end_loads=tuple(None if end_conditions.holds_orientation(end) or (end.force is None and end.moment is None)
