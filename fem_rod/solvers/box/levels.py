@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from fem_rod.initial import end_positions
 from fem_rod.physics import ends as end_conditions
 from fem_rod.solvers.base import require_features
 from fem_rod.solvers.state import pack_levels, unpack_levels
@@ -20,9 +21,11 @@ from fem_rod.time_schemes import get_scheme
 class BoxLevels:
     level_type: type
     dim: int
+    equations: object   # the module of the model's box rows (planar_equations or spatial_equations)
 
     def _set_up_grid(self, scene) -> None:
-        """Checks common to both box solvers, the scheme and the uniform node grid ``s``."""
+        """Checks common to both box solvers, the scheme, the uniform node grid ``s``, the
+        end bookkeeping, the parameter vector (:meth:`_parameters`) and the counters."""
         if scene.dim != self.dim:
             raise ValueError(f"{type(self).__name__} needs a scene with dim = {self.dim}")
         require_features(scene, "box", ends=True, loads=True, static=True, natural_curvature=True)
@@ -33,6 +36,42 @@ class BoxLevels:
         self.s = np.linspace(0.0, 1.0, n)
         self.s_mid = 0.5 * (self.s[1:] + self.s[:-1])
         self.ds = 1.0 / (n - 1)
+        self._end_starts = end_positions(scene)
+        # Free, unloaded ends and no gravity: the end parameters stay zero (the crawler's fast path).
+        self._ends_or_loads = not scene.ends.free or scene.loads.gravity is not None
+        self._anchored = self.static or any(end_conditions.holds_position(end) for _, end in
+                                            end_conditions.ends_of(scene))
+        self._par = self._parameters(scene)
+        self._dt_previous: float | None = None
+        self.time = 0.0
+        self.newton_iterations = 0
+
+    def _parameters(self, scene) -> np.ndarray:
+        """The parameter vector of the box rows (``self.equations.P_*``) shared by both models;
+        a solver adds its own in :meth:`_model_parameters`."""
+        eq = self.equations
+        par = np.zeros(eq.N_PARAMS)
+        body, ground = scene.body, scene.ground
+        par[eq.P_DS] = self.ds
+        par[eq.P_MASS] = 1.0
+        par[eq.P_COMPLIANCE] = body.compliance
+        par[eq.P_ALPHA_AXIAL] = body.alpha_axial
+        par[eq.P_EI] = body.EI
+        par[eq.P_ALPHA] = body.alpha
+        par[eq.P_PT], par[eq.P_PQ] = body.moment_powers
+        if ground is not None:
+            par[eq.P_GROUND] = 1.0
+            par[eq.P_KAPPA2] = ground.kappa2
+            par[eq.P_KF] = ground.forward_ratio
+            par[eq.P_KB] = ground.backward_ratio
+            par[eq.P_EPSV] = ground.eps_v
+        par[eq.P_STATIC] = 1.0 if self.static else 0.0
+        par[eq.P_GRAVITY] = 1.0 if scene.loads.gravity is not None else 0.0
+        self._model_parameters(scene, par)
+        return par
+
+    def _model_parameters(self, scene, par: np.ndarray) -> None:
+        """Parameters only one model has (none by default)."""
 
     def get_state(self) -> dict:
         return pack_levels(self._levels, {"time": self.time, "newton_iterations": self.newton_iterations,

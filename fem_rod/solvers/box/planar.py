@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fem_rod.initial import (end_positions, initial_angles, initial_frame, initial_positions, initial_velocity,
-                             is_natural, natural_curvature)
+from fem_rod.initial import (initial_angles, initial_frame, initial_positions, initial_velocity, is_natural,
+                             natural_curvature)
 from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.actuation import wave
 from fem_rod.physics.friction import friction_local
@@ -32,7 +32,6 @@ from fem_rod.solvers.newton import step_report
 from fem_rod.solvers.state import predictor_change
 
 T_TAN, T_NOR, V_TAN, V_NOR, THETA, CURV = range(eq.N_FIELDS)
-MOMENT_POWERS = {"tjavaras": (3.0, 2.0), "kirchhoff": (1.0, 0.0)}
 
 
 @dataclass
@@ -53,43 +52,15 @@ class PlanarBoxSolver(BoxLevels):
     name = "box"
     level_type = Level
     dim = 2
+    equations = eq
 
     def __init__(self, scene: Scene):
         self._set_up_grid(scene)
-        self._par = self._parameters(scene)
         self._natural_moment = scene.body.EI * natural_curvature(scene)[2]
-        self._end_starts = end_positions(scene)
-        # Free, unloaded ends and no gravity: the end parameters stay zero (the crawler's fast path).
-        self._ends_or_loads = not scene.ends.free or scene.loads.gravity is not None
-        self._anchored = self.static or any(end_conditions.holds_position(end) for _, end in
-                                            end_conditions.ends_of(scene))
         self._levels = [self._initial_level(scene)]
         self._end_angles = {"tail": self._levels[0].y[0, THETA], "head": self._levels[0].y[-1, THETA]}
-        self._dt_previous: float | None = None
-        self.time = 0.0
-        self.newton_iterations = 0
 
     # -- setup ---------------------------------------------------------
-    def _parameters(self, scene: Scene) -> np.ndarray:
-        par = np.zeros(eq.N_PARAMS)
-        body, ground = scene.body, scene.ground
-        par[eq.P_DS] = self.ds
-        par[eq.P_MASS] = 1.0
-        par[eq.P_COMPLIANCE] = body.compliance
-        par[eq.P_ALPHA_AXIAL] = body.alpha_axial
-        par[eq.P_EI] = body.EI
-        par[eq.P_ALPHA] = body.alpha
-        par[eq.P_PT], par[eq.P_PQ] = MOMENT_POWERS[body.moment_balance]
-        if ground is not None:
-            par[eq.P_GROUND] = 1.0
-            par[eq.P_KAPPA2] = ground.kappa2
-            par[eq.P_KF] = ground.forward_ratio
-            par[eq.P_KB] = ground.backward_ratio
-            par[eq.P_EPSV] = ground.eps_v
-        par[eq.P_STATIC] = 1.0 if self.static else 0.0
-        par[eq.P_GRAVITY] = 1.0 if scene.loads.gravity is not None else 0.0
-        return par
-
     def _initial_level(self, scene: Scene) -> Level:
         n = self.s.size
         if not is_natural(scene):

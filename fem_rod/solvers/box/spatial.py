@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fem_rod.initial import (end_positions, initial_positions, initial_quaternions, initial_twist_rate,
-                             initial_velocity, is_natural, natural_curvature)
+from fem_rod.initial import (initial_positions, initial_quaternions, initial_twist_rate, initial_velocity,
+                             is_natural, natural_curvature)
 from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.actuation import wave
 from fem_rod.physics.friction import friction_local
@@ -34,7 +34,6 @@ from fem_rod.solvers.box.levels import BoxLevels
 from fem_rod.solvers.newton import step_report
 from fem_rod.solvers.state import predictor_change
 
-MOMENT_POWERS = {"tjavaras": (3.0, 2.0), "kirchhoff": (1.0, 0.0)}
 VERTICAL = np.array([0.0, 0.0, 1.0])
 
 
@@ -73,47 +72,22 @@ class SpatialBoxSolver(BoxLevels):
     name = "box"
     level_type = Level
     dim = 3
+    equations = eq
 
     def __init__(self, scene: Scene):
         self._set_up_grid(scene)
-        self._par = self._parameters(scene)
         body = scene.body
         self._natural_moment = np.array([body.torsion_stiffness, body.EI, body.EI]) * natural_curvature(scene)
-        self._end_starts = end_positions(scene)
-        # Free, unloaded ends and no gravity: the end parameters stay zero (the crawler's fast path).
-        self._ends_or_loads = not scene.ends.free or scene.loads.gravity is not None
-        self._anchored = self.static or any(end_conditions.holds_position(end) for _, end in
-                                            end_conditions.ends_of(scene))
         self._levels = [self._initial_level(scene)]
         self._end_frames = {"tail": self._levels[0].y[0, eq.BETA].copy(),
                             "head": self._levels[0].y[-1, eq.BETA].copy()}
-        self._dt_previous: float | None = None
-        self.time = 0.0
-        self.newton_iterations = 0
 
     # -- setup ---------------------------------------------------------
-    def _parameters(self, scene: Scene) -> np.ndarray:
-        par = np.zeros(eq.N_PARAMS)
-        body, ground = scene.body, scene.ground
-        par[eq.P_DS] = self.ds
-        par[eq.P_MASS] = 1.0
-        par[eq.P_COMPLIANCE] = body.compliance
-        par[eq.P_ALPHA_AXIAL] = body.alpha_axial
-        par[eq.P_EI] = body.EI
-        par[eq.P_GJ] = body.torsion_stiffness
-        par[eq.P_ALPHA] = body.alpha
-        par[eq.P_PT], par[eq.P_PQ] = MOMENT_POWERS[body.moment_balance]
-        par[eq.P_ROTARY] = body.polar_inertia
-        if ground is not None:
-            par[eq.P_GROUND] = 1.0
-            par[eq.P_KAPPA2] = ground.kappa2
-            par[eq.P_KF] = ground.forward_ratio
-            par[eq.P_KB] = ground.backward_ratio
-            par[eq.P_EPSV] = ground.eps_v
-            par[eq.P_SUPPORT] = ground.support_damping
-        par[eq.P_STATIC] = 1.0 if self.static else 0.0
-        par[eq.P_GRAVITY] = 1.0 if scene.loads.gravity is not None else 0.0
-        return par
+    def _model_parameters(self, scene: Scene, par: np.ndarray) -> None:
+        par[eq.P_GJ] = scene.body.torsion_stiffness
+        par[eq.P_ROTARY] = scene.body.polar_inertia
+        if scene.ground is not None:
+            par[eq.P_SUPPORT] = scene.ground.support_damping
 
     def _initial_level(self, scene: Scene) -> Level:
         n = self.s.size
