@@ -13,6 +13,7 @@ import pytest
 
 from fem_rod.solvers.box import planar_equations as eq
 from fem_rod.time_schemes import SCHEMES
+from tests.conftest import box_jacobians
 
 EA, EI, ALPHA, KAPPA2, KF, KB, EPSV = 50.0, 2.0, 0.3, 1.5, 0.4, 0.7, 0.2
 
@@ -106,14 +107,6 @@ def test_box_rows_converge_in_time_at_scheme_order(scheme, expected):
         assert order == pytest.approx(expected, abs=0.15), (row, errors[:, row])
 
 
-def dense_jacobian(ab, size):
-    J = np.zeros((size, size))
-    for col in range(size):
-        for row in range(max(0, col - eq.BANDS[1]), min(size, col + eq.BANDS[0] + 1)):
-            J[row, col] = ab[col, eq.BAND_OFFSET + row - col]
-    return J
-
-
 @pytest.mark.parametrize("alpha_axial,ground,powers", [(0.0, 1.0, (3, 2)), (0.2, 1.0, (1, 0)), (0.0, 0.0, (3, 2))])
 def test_analytic_jacobian_matches_finite_differences(alpha_axial, ground, powers):
     rng = np.random.default_rng(3)
@@ -126,19 +119,5 @@ def test_analytic_jacobian_matches_finite_differences(alpha_axial, ground, power
     par = parameters(1.0 / (n - 1), 37.0)
     par[eq.P_ALPHA_AXIAL], par[eq.P_GROUND] = alpha_axial, ground
     par[eq.P_PT], par[eq.P_PQ] = powers
-    size = y.size
-    ab = np.zeros((size, 2 * eq.BANDS[0] + eq.BANDS[1] + 1))
-    rhs = np.zeros(size)
-    eq.assemble(y, history, strain_history, active, torque_mid, par, ab, rhs, True)
-    J = dense_jacobian(ab, size)
-    fd = np.zeros_like(J)
-    h = 1e-6
-    plus, minus = np.zeros(size), np.zeros(size)
-    for col in range(size):
-        yp, ym = y.copy().ravel(), y.copy().ravel()
-        yp[col] += h
-        ym[col] -= h
-        eq.assemble(yp.reshape(y.shape), history, strain_history, active, torque_mid, par, ab, plus, False)
-        eq.assemble(ym.reshape(y.shape), history, strain_history, active, torque_mid, par, ab, minus, False)
-        fd[:, col] = (plus - minus) / (2 * h)
+    J, fd = box_jacobians(eq.assemble, y, (history, strain_history, active, torque_mid), par, eq.BANDS)
     np.testing.assert_allclose(J, fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())

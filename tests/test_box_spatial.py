@@ -29,7 +29,7 @@ from fem_rod.solvers import make_solver
 from fem_rod.solvers.box import spatial_equations as eq
 from fem_rod.solvers.box.spatial import SpatialBoxSolver
 from fem_rod.time_schemes import SCHEMES
-from tests.conftest import SCENES, make_scene
+from tests.conftest import SCENES, box_jacobians, make_scene
 
 EA, EI, GJ, ALPHA, KAPPA2, KF, KB, EPSV, J = 50.0, 2.0, 1.3, 0.3, 1.5, 0.4, 0.7, 0.2, 0.05
 
@@ -176,14 +176,6 @@ def test_box_rows_converge_in_time_at_scheme_order(scheme, expected):
     assert np.max(errors[:, 6:10]) < 1e-12
 
 
-def dense_jacobian(ab, size):
-    J_dense = np.zeros((size, size))
-    for col in range(size):
-        for row in range(max(0, col - eq.BANDS[1]), min(size, col + eq.BANDS[0] + 1)):
-            J_dense[row, col] = ab[col, eq.BAND_OFFSET + row - col]
-    return J_dense
-
-
 @pytest.mark.parametrize("alpha_axial,ground,powers,rotary", [(0.0, 1.0, (3, 2), J), (0.2, 1.0, (1, 0), J),
                                                                (0.0, 0.0, (3, 2), 0.0)])
 def test_complex_step_jacobian_matches_finite_differences(alpha_axial, ground, powers, rotary):
@@ -197,20 +189,7 @@ def test_complex_step_jacobian_matches_finite_differences(alpha_axial, ground, p
     par = parameters(1.0 / (n - 1), 37.0)
     par[eq.P_ALPHA_AXIAL], par[eq.P_GROUND], par[eq.P_ROTARY] = alpha_axial, ground, rotary
     par[eq.P_PT], par[eq.P_PQ] = powers
-    size = y.size
-    ab, rhs = np.zeros((size, 2 * eq.BANDS[0] + eq.BANDS[1] + 1)), np.zeros(size)
-    eq.assemble(y, *args, par, ab, rhs, True)
-    jac = dense_jacobian(ab, size)
-    fd = np.zeros_like(jac)
-    h = 1e-6
-    plus, minus = np.zeros(size), np.zeros(size)
-    for col in range(size):
-        yp, ym = y.copy().ravel(), y.copy().ravel()
-        yp[col] += h
-        ym[col] -= h
-        eq.assemble(yp.reshape(y.shape), *args, par, ab, plus, False)
-        eq.assemble(ym.reshape(y.shape), *args, par, ab, minus, False)
-        fd[:, col] = (plus - minus) / (2 * h)
+    jac, fd = box_jacobians(eq.assemble, y, args, par, eq.BANDS)
     np.testing.assert_allclose(jac, fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())
 
 

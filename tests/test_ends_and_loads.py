@@ -47,7 +47,7 @@ from fem_rod.solvers import make_solver
 from fem_rod.solvers.base import UnsupportedScene
 from fem_rod.solvers.box import planar_equations as eq2
 from fem_rod.solvers.box import spatial_equations as eq3
-from tests.conftest import SCENES, make_scene, needs_dolfinx
+from tests.conftest import SCENES, box_jacobians, make_scene, needs_dolfinx
 
 FEM = pytest.param(("fem", 2), marks=[pytest.mark.fem, needs_dolfinx], id="fem-2d")
 HAVE_FEM_3D = (Path(fem_rod.__file__).parent / "solvers" / "fem" / "spatial.py").exists()
@@ -76,21 +76,7 @@ def fitted_order(sizes, errors):
 
 def fd_jacobian_error(assemble, y, args, par, bands):
     """max |J - J_fd| / max |J_fd| of a box assembly (LAPACK band layout)."""
-    size, offset = y.size, bands[0] + bands[1]
-    ab, rhs = np.zeros((size, 2 * bands[0] + bands[1] + 1)), np.zeros(size)
-    assemble(y, *args, par, ab, rhs, True)
-    jac = np.zeros((size, size))
-    for col in range(size):
-        for row in range(max(0, col - bands[1]), min(size, col + bands[0] + 1)):
-            jac[row, col] = ab[col, offset + row - col]
-    fd, plus, minus, h = np.zeros_like(jac), np.zeros(size), np.zeros(size), 1e-6
-    for col in range(size):
-        yp, ym = y.copy().ravel(), y.copy().ravel()
-        yp[col] += h
-        ym[col] -= h
-        assemble(yp.reshape(y.shape), *args, par, ab, plus, False)
-        assemble(ym.reshape(y.shape), *args, par, ab, minus, False)
-        fd[:, col] = (plus - minus) / (2 * h)
+    jac, fd = box_jacobians(assemble, y, args, par, bands)
     return np.abs(jac - fd).max() / np.abs(fd).max()
 
 
