@@ -65,6 +65,21 @@ def band_rows(bands: tuple[int, int]) -> int:
 
 
 @numba.njit(cache=True)
+def put_rows(ab, rhs, first_row, first_col, out, jac, offset, with_jacobian):
+    """Residual rows ``first_row …`` from ``out`` and, if asked, the nonzeros of their Jacobian
+    block ``jac`` at columns ``first_col …`` into the band storage ``ab`` (``offset = kl + ku``)."""
+    for i in range(out.size):
+        rhs[first_row + i] = out[i]
+    if with_jacobian:
+        for i in range(out.size):
+            row = first_row + i
+            for j in range(jac.shape[1]):
+                if jac[i, j] != 0.0:
+                    col = first_col + j
+                    ab[col, offset + row - col] = jac[i, j]
+
+
+@numba.njit(cache=True)
 def norm(v):
     total = 0.0
     for x in v:

@@ -217,15 +217,7 @@ def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian):
     end_jac = np.empty((3, N_FIELDS))
     for end_node, first_row, base in ((0, 0, P_TAIL), (last, head_row, P_HEAD)):
         end_rows(y[end_node], h[end_node], active[end_node], par, base, end_out, end_jac)
-        for i in range(3):
-            rhs[first_row + i] = end_out[i]
-        if with_jacobian:
-            for i in range(3):
-                row = first_row + i
-                for j in range(N_FIELDS):
-                    if end_jac[i, j] != 0.0:
-                        col = N_FIELDS * end_node + j
-                        ab[col, offset + row - col] = end_jac[i, j]
+        newton.put_rows(ab, rhs, first_row, N_FIELDS * end_node, end_out, end_jac, offset, with_jacobian)
     out = np.empty(N_FIELDS)
     jac_left = np.empty((N_FIELDS, N_FIELDS))
     jac_right = np.empty((N_FIELDS, N_FIELDS))

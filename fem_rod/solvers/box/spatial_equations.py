@@ -322,15 +322,7 @@ def assemble(y, history, strain_history, beta_past, omega_coef, twist_history, a
     end_jac = np.empty((6, N_FIELDS))
     for end_node, first_row, base in ((0, 0, P_TAIL), (last, head_row, P_HEAD)):
         end_rows(y[end_node], moment[end_node], slopes, par, base, end_out, end_jac)
-        for i in range(6):
-            rhs[first_row + i] = end_out[i]
-        if with_jacobian:
-            for i in range(6):
-                row = first_row + i
-                for j in range(N_FIELDS):
-                    if end_jac[i, j] != 0.0:
-                        col = N_FIELDS * end_node + j
-                        ab[col, offset + row - col] = end_jac[i, j]
+        newton.put_rows(ab, rhs, first_row, N_FIELDS * end_node, end_out, end_jac, offset, with_jacobian)
     rhs[6] = y[0, BETA0] ** 2 + y[0, BETA1] ** 2 + y[0, BETA2] ** 2 + y[0, BETA3] ** 2 - 1.0
     if with_jacobian:
         for i in range(4):
