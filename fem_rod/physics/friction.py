@@ -5,7 +5,8 @@ Force per unit stretched length in the local frame (dimensionless, ``m g μ_n = 
     F_τ = -κ2 κ1(V_τ) V_τ / S,   F_n = -κ2 V_n / S,   S = sqrt(V_τ² + V_n² + ε_v²).
 
 With distinct forward and backward ratios, ``κ1(V_τ) = κ_b + (κ_f - κ_b)(1 + tanh(V_τ/ε_v))/2``
-selects them smoothly by the sign of ``V_τ`` (Hu et al. 2009).
+selects them smoothly by the sign of ``V_τ`` (Hu et al. 2009). In 3D the contact normal is
+the in-plane ``n = k × τ / |k × τ|`` (:func:`in_plane_normal`).
 """
 from __future__ import annotations
 
@@ -40,3 +41,9 @@ def friction_and_slopes(v_t, v_n, kappa2, ratio_forward, ratio_backward, eps_v):
     dfn_dvt = kappa2 * v_n * v_t / s3
     dfn_dvn = -kappa2 * (1.0 / speed - v_n * v_n / s3)
     return f_t, f_n, dft_dvt, dft_dvn, dfn_dvt, dfn_dvn
+
+
+def in_plane_normal(tangent: np.ndarray) -> np.ndarray:
+    """k × τ / |k × τ| (the ground-contact normal of MODEL.md §4), per node: tangents (N, 3)."""
+    normal = np.cross([0.0, 0.0, 1.0], tangent)
+    return normal / np.linalg.norm(normal, axis=1, keepdims=True)

@@ -25,7 +25,7 @@ from fem_rod.initial import (initial_positions, initial_quaternions, initial_twi
                              is_natural, natural_curvature)
 from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.actuation import wave
-from fem_rod.physics.friction import friction_local
+from fem_rod.physics.friction import friction_local, in_plane_normal
 from fem_rod.physics.rotations import C_matrices, quat_about_z
 from fem_rod.scene.model import Scene
 from fem_rod.solvers.base import Sample, StepReport
@@ -33,8 +33,6 @@ from fem_rod.solvers.box import spatial_equations as eq
 from fem_rod.solvers.box.levels import BoxLevels
 from fem_rod.solvers.newton import step_report
 from fem_rod.solvers.state import predictor_change
-
-VERTICAL = np.array([0.0, 0.0, 1.0])
 
 
 @dataclass
@@ -58,12 +56,6 @@ def frames(beta: np.ndarray) -> np.ndarray:
 def to_global(C: np.ndarray, local: np.ndarray) -> np.ndarray:
     """R v = Cᵀ v for every node."""
     return np.einsum("nji,nj->ni", C, local)
-
-
-def in_plane_normal(tangent: np.ndarray) -> np.ndarray:
-    """k × τ / |k × τ| (the ground-contact normal of MODEL.md §4), per node."""
-    normal = np.cross(VERTICAL, tangent)
-    return normal / np.linalg.norm(normal, axis=1, keepdims=True)
 
 
 class SpatialBoxSolver(BoxLevels):

@@ -26,7 +26,7 @@ from fem_rod.initial import (end_positions, initial_angular_velocity, initial_po
                              initial_twist_rate, initial_velocity, natural_curvature)
 from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.actuation import wave as actuation_wave
-from fem_rod.physics.friction import friction_local
+from fem_rod.physics.friction import friction_local, in_plane_normal
 from fem_rod.physics.rotations import C_matrices
 from fem_rod.scene.model import Scene
 from fem_rod.solvers.base import Sample, StepReport, UnsupportedScene, require_features
@@ -330,8 +330,7 @@ class FemSpatialSolver(FemStepping):
             q[name] = nodal[:, start] if size == 1 else nodal[:, start:start + size]
             start += size
         tangent, velocity = q["tangent"], q["V"]
-        normal = np.cross([0.0, 0.0, 1.0], tangent)
-        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+        normal = in_plane_normal(tangent)
         stretch = 1.0 + q["eps"]
         zeros = np.zeros(self.s.size)
         if self.scene.ground is not None:
