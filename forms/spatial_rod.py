@@ -180,10 +180,6 @@ def in_plane_normal(tangent):
     return ufl.as_vector((-tangent[1], tangent[0], 0.0)) / horizontal
 
 
-def cross(a, b):
-    return ufl.as_vector((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]))
-
-
 # -- the rotation field of a cell -----------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -330,7 +326,7 @@ def spatial_rod_residual(u, v, past, c: dict[str, Any], terms: SpatialRodTerms, 
         moment_law += c["EI"] * wave * actuation_direction(c)
     form += ufl.dot(moment_law, dmoment) * dx
 
-    couple = stretch ** p_tension * cross(tangent, force)
+    couple = stretch ** p_tension * ufl.cross(tangent, force)
     if terms.actuation == "torque":
         couple += stretch ** p_torque * wave * ufl.dot(frame, actuation_direction(c))
     form += (ufl.dot(ufl.dot(frame, moment), virtual_slope) - ufl.dot(couple, virtual)) * dx
@@ -343,10 +339,10 @@ def spatial_rod_residual(u, v, past, c: dict[str, Any], terms: SpatialRodTerms, 
         if terms.bending_inertia:   # Euler's equations of the section, inertia diag(J, I, I)
             inertia = ufl.as_vector((c["J"], c["I"], c["I"]))
             momentum = ufl.elem_mult(inertia, omega)
-            inertial = ufl.elem_mult(inertia, omega_rate) + cross(omega, momentum)
+            inertial = ufl.elem_mult(inertia, omega_rate) + ufl.cross(omega, momentum)
         else:
             e1 = ufl.as_vector((1.0, 0.0, 0.0))
-            inertial = c["J"] * (omega_rate[0] * e1 + omega[0] * cross(omega, e1))     # local components
+            inertial = c["J"] * (omega_rate[0] * e1 + omega[0] * ufl.cross(omega, e1))     # local components
         form += ufl.dot(inertial, local_virtual_rotation(q, dq)) * dv
     if any(kind is not None for kind in terms.end_loads):
         form += end_load_terms(q, dr, dq, c, terms, ds)
