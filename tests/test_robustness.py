@@ -180,8 +180,8 @@ def test_the_same_run_again_replaces_its_results(tmp_path):
     assert done.returncode == 0 and read_result(out / "result.npz")[2]["metrics"]["stride"] == first
 
 
-def _interrupt(args, after_steps: int = 20):
-    """Start ``fem-rod ARGS --log-steps``, send Ctrl-C (SIGINT) once it has taken ``after_steps`` steps
+def _interrupt(args, after_steps: int = 20, signum=signal.SIGINT):
+    """Start ``fem-rod ARGS --log-steps``, send Ctrl-C (``signum``) once it has taken ``after_steps`` steps
     (on a fresh machine the first run compiles for a while first); (returncode, stderr without the
     per-step lines)."""
     process = subprocess.Popen([sys.executable, "-m", "fem_rod", *map(str, args), "--log-steps"],
@@ -196,7 +196,7 @@ def _interrupt(args, after_steps: int = 20):
         else:
             kept.append(line)
     assert process.poll() is None, "the run ended before it could be interrupted: " + "".join(kept)
-    process.send_signal(signal.SIGINT)
+    process.send_signal(signum)
     _, rest = process.communicate(timeout=120)
     kept += [line for line in rest.splitlines(keepends=True) if not line.startswith("t = ")]
     return process.returncode, "".join(kept)
@@ -471,10 +471,11 @@ def test_kill_9_of_a_parallel_sweep_leaves_no_worker_or_resource_tracker(tmp_pat
 
 
 @pytest.mark.slow
-def test_ctrl_c_on_run_saves_where_it_stopped_and_the_rerun_resumes(tmp_path):
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_on_run_saves_where_it_stopped_and_the_rerun_resumes(tmp_path, signum):
     out = tmp_path / "run"
     args = ["run", NOMINAL, "--quiet", "--periods", "400", "--set", "N=11", "--out", out]
-    code, err = _interrupt(args)
+    code, err = _interrupt(args, signum=signum)
     assert code == 130 and err.count("\n") == 1
     assert "interrupted at t = " in err and "run the same command again to resume" in err
     assert str(out / "checkpoint.npz") in err and not (out / "result.npz").exists()

@@ -4,7 +4,8 @@ Exit codes (README): 0 done; 2 bad input, nothing was run; 3 the run did not
 finish as asked (the solver failed, or its results could not be written where
 asked: what was computed is kept, in ``--out`` or in the fallback file the
 message names); 130 interrupted (Ctrl-C: the message says whether rerunning the
-same command resumes); 1 an internal error, which is a bug. No traceback is
+same command resumes; a SIGTERM, as a batch scheduler sends at a time limit, is
+treated as Ctrl-C); 1 an internal error, which is a bug. No traceback is
 shown unless ``--debug`` is given. Each subcommand module has
 ``register(subparsers)``; add new ones to :data:`SUBCOMMANDS`.
 """
@@ -13,7 +14,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
+import threading
 import traceback
 
 from fem_rod.cli.common import EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, EXIT_INTERRUPTED
@@ -37,7 +40,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate_as_interrupt(signum, frame) -> None:
+    """SIGTERM goes through the SIGINT handler in force, so a run stops at the end of its step and saves."""
+    handler = signal.getsignal(signal.SIGINT)
+    if callable(handler):
+        handler(signal.SIGINT, frame)
+    else:
+        raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
+    if threading.current_thread() is not threading.main_thread():
+        return _main(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate_as_interrupt)
+    try:
+        return _main(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str] | None) -> int:
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:   # --help (0) or a usage error (2), already printed by argparse
