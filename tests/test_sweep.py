@@ -251,9 +251,9 @@ def test_retry_failed_recomputes_only_failed_points(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("stop_signal", [signal.SIGKILL, signal.SIGINT], ids=["kill-9", "ctrl-c"])
+@pytest.mark.parametrize("stop_signal", [signal.SIGKILL, signal.SIGINT, signal.SIGTERM], ids=["kill-9", "ctrl-c", "sigterm"])
 def test_killed_sweep_subprocess_resumes_without_recomputing(tmp_path, stop_signal):
-    """A real `fem-rod sweep` with 2 worker processes, stopped by kill -9 (or Ctrl-C) part way."""
+    """A real `fem-rod sweep` with 2 worker processes, stopped by kill -9 (or Ctrl-C, or SIGTERM) part way."""
     spec_path = tmp_path / "spec.toml"
     spec_path.write_text(f'scene = "{NOMINAL}"\noutput = "kill.nc"\n[set]\nperiods = 2\nN = 21\n'
                          f'[axes.alpha]\nstart = 0.1\nstop = 10.0\nnum = 24\nscale = "log"\n')
@@ -278,7 +278,7 @@ def test_killed_sweep_subprocess_resumes_without_recomputing(tmp_path, stop_sign
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGKILL)
             process.wait()
-    if stop_signal == signal.SIGINT:
+    if stop_signal in (signal.SIGINT, signal.SIGTERM):
         assert process.returncode == 130 and "run the same command again to resume" in err
     else:
         assert process.returncode == -signal.SIGKILL
