@@ -595,6 +595,29 @@ def test_every_json_output_is_strict_json(tmp_path):
 
 
 @pytest.mark.slow
+def test_a_damaged_convergence_run_file_is_reported_and_run_again(tmp_path):
+    """The convergence study's per-level cache goes through the guarded read: a truncated, binary or
+    foreign file is named on stderr and that level alone is computed again, to the same table."""
+    args = ["convergence", NOMINAL, "--solver", "box", "--schemes", "bdf2", "--periods", "1", "--nodes", "11,13,15",
+            "--steps-per-period", "10,12,14", "--quiet", "--out", tmp_path / "study"]
+    assert fem_rod(*args).returncode == 0
+    clean = strict_json((tmp_path / "study" / "convergence.json").read_text())
+    runs = sorted((tmp_path / "study" / "runs").glob("*.json"))
+    damaged = {runs[0]: runs[0].read_text()[:20], runs[1]: "\x00\x01binary", runs[2]: '{"not": "a level"}'}
+    for path, text in damaged.items():
+        path.write_text(text)
+    again = fem_rod(*args)
+    assert again.returncode == 0 and "Traceback" not in again.stderr
+    for path in damaged:
+        assert f"{path}: " in again.stderr and strict_json(path.read_text()) != {"not": "a level"}
+    assert again.stderr.count("running this level again") == 3
+    def without_wall_times(rows):
+        return [{key: value for key, value in row.items() if key != "wall_time_s"} for row in rows]
+    assert without_wall_times(strict_json((tmp_path / "study" / "convergence.json").read_text())) == \
+        without_wall_times(clean)
+
+
+@pytest.mark.slow
 def test_no_travel_direction_below_the_noise_floor():
     still = strict_json(fem_rod("run", NOMINAL, "--quiet", "--json", "--periods", "4", "--set", "kappa2=0").stdout)
     assert abs(still["stride"]) < still["stride_noise_floor"] and still["travel_direction"] is None

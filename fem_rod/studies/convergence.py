@@ -23,12 +23,14 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Iterable, Optional
 
 import numpy as np
 
+from fem_rod.io.files import InputFileError, decode_file, read_text
 from fem_rod.io.results import atomic_write
 from fem_rod.observables.gait import measure_gait
 from fem_rod.physics.actuation import travel_sign
@@ -121,8 +123,9 @@ def run_study(scene: Scene, solvers: list[str], schemes: list[str], nodes: list[
     for solver, scheme, n, dt in sorted(needed, key=lambda item: (item[0], item[1], item[2], -item[3])):
         key = level_key(solver, scheme, n, dt)
         path = cache / f"{key}.json" if cache is not None else None
-        if path is not None and path.is_file():
-            levels[key] = Level(**json.loads(path.read_text()))
+        cached = _cached_level(path) if path is not None and path.exists() else None
+        if cached is not None:
+            levels[key] = cached
         else:
             if solver not in warmed:   # compile numba kernels / FEM forms outside the timings
                 short = scene.model_copy(update={"run": scene.run.model_copy(update={"periods": 1.0})})
@@ -134,6 +137,15 @@ def run_study(scene: Scene, solvers: list[str], schemes: list[str], nodes: list[
         bar.update(1)
     bar.close()
     return sequences, levels
+
+
+def _cached_level(path: Path) -> Optional[Level]:
+    """The level stored at ``path`` by an earlier call; a damaged or foreign file is reported and run again."""
+    try:
+        return decode_file(path, "convergence run file", lambda p: Level(**json.loads(read_text(p, "convergence run file"))))
+    except InputFileError as exc:
+        print(f"fem-rod convergence: {exc}; running this level again", file=sys.stderr)
+        return None
 
 
 def observed_order(values: list[float]) -> Optional[float]:
