@@ -213,6 +213,23 @@ def test_si_body_takes_inertia_and_natural_curvature_and_defaults_agree():
     assert scene.body.EA == load_scene({"body": {}}).body.EA
 
 
+def test_si_initial_state_takes_every_field_of_the_dimensionless_one():
+    # L = 0.5 m, c = 0.25 m/s: an angular rate in rad/s times L/c; shapes, axes and mode numbers carry over.
+    si = load_scene({"units": "SI", "dim": 3,
+                     "body": {"length": 0.5, "mass_per_length": 2.0, "EI": 1.0, "natural_curvature": [0.0, 0.0, 4.0]},
+                     "actuation": {"amplitude": 1.0, "wave_speed": 0.25},
+                     "initial": {"shape": "natural", "spin": 1.0, "spin_axis": [1.0, 0.0, 0.0], "mode": 2,
+                                 "mode_velocity": 0.05, "mode_direction": [0.0, 0.0, 1.0], "twist_mode": 1,
+                                 "twist_velocity": 3.0}})
+    initial = si.initial
+    assert initial.shape == "natural" and initial.spin_axis == [1.0, 0.0, 0.0]
+    assert initial.mode_direction == [0.0, 0.0, 1.0] and initial.twist_mode == 1
+    assert initial.spin == pytest.approx(1.0 * 0.5 / 0.25) and initial.twist_velocity == pytest.approx(3.0 * 0.5 / 0.25)
+    assert initial.mode_velocity == pytest.approx(0.05 / 0.25)
+    from fem_rod.scene.units import InitialSI
+    assert set(InitialSI.model_fields) == set(type(initial).model_fields)   # nothing an SI scene cannot say
+
+
 def test_set_none_removes_a_key_or_a_section():
     scene = load_scene(NOMINAL, ["ground.kappa1=none", "ground.kappa1_forward=0.1", "ground.kappa1_backward=0.4"])
     groups = dimensionless_groups(scene)

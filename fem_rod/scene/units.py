@@ -75,6 +75,12 @@ class InitialSI(StrictModel):
     spin: float = Field(0.0, ge=-1e6, le=1e6, description="rad/s")
     mode: int = Field(0, ge=0, le=3)
     mode_velocity: float = Field(0.0, ge=-1e6, le=1e6, description="m/s")
+    # Dimensionless already (a choice, directions, a mode number) or an angular rate; see InitialState.
+    shape: Literal["straight", "natural"] = "straight"
+    spin_axis: Optional[list[float]] = None
+    mode_direction: Optional[list[float]] = None
+    twist_mode: int = Field(0, ge=0, le=3)
+    twist_velocity: float = Field(0.0, ge=-1e6, le=1e6, description="rad/s")
 
 
 class NumericsSI(Numerics):
@@ -121,7 +127,9 @@ def si_to_dimensionless(si: SceneSI) -> dict:
         "initial": {
             "heading": si.initial.heading, "velocity": [v / c for v in si.initial.velocity],
             "spin": si.initial.spin * L / c, "mode": si.initial.mode,
-            "mode_velocity": si.initial.mode_velocity / c,
+            "mode_velocity": si.initial.mode_velocity / c, "shape": si.initial.shape,
+            "spin_axis": si.initial.spin_axis, "mode_direction": si.initial.mode_direction,
+            "twist_mode": si.initial.twist_mode, "twist_velocity": si.initial.twist_velocity * L / c,
         },
         "ends": {name: _end_to_dimensionless(getattr(si.ends, name), L, m, c) for name in ("tail", "head")},
         "loads": {} if si.loads.gravity is None else {"gravity": [g_i * L / c ** 2 for g_i in si.loads.gravity]},
@@ -179,7 +187,7 @@ SI_UNITS: dict[tuple[str, ...], str] = {
     ("body", "natural_curvature"): "1/m", ("body", "rotary_inertia"): "kg m", ("body", "bending_inertia"): "kg m",
     ("ground", "g"): "m/s^2", ("ground", "eps_v"): "m/s", ("actuation", "wave_speed"): "m/s",
     ("initial", "heading"): "degrees", ("initial", "velocity"): "m/s", ("initial", "spin"): "rad/s",
-    ("initial", "mode_velocity"): "m/s", ("numerics", "dt"): "s", ("numerics", "dt_min"): "s",
+    ("initial", "mode_velocity"): "m/s", ("initial", "twist_velocity"): "rad/s", ("numerics", "dt"): "s", ("numerics", "dt_min"): "s",
     ("numerics", "dt_max"): "s", ("scales", "speed"): "m/s",
 }
 
@@ -214,6 +222,7 @@ def si_equivalent(loc: tuple[str, ...], si: SceneSI) -> Optional[tuple[tuple[str
         ("initial", "velocity"): (("initial", "velocity"), c, "m/s"),
         ("initial", "spin"): (("initial", "spin"), c / L, "rad/s"),
         ("initial", "mode_velocity"): (("initial", "mode_velocity"), c, "m/s"),
+        ("initial", "twist_velocity"): (("initial", "twist_velocity"), c / L, "rad/s"),
         ("loads", "gravity"): (("loads", "gravity"), c ** 2 / L, "m/s^2"),
     }
     if si.actuation is not None:
