@@ -98,6 +98,7 @@ class RodCoefficients:
     muscles: Optional[Muscles] = None
     ends: Optional[tuple[EndLoad, EndLoad]] = None  # (tail, head)
     external: Optional[ExternalLoads] = None
+    environment: Any = None                        # forms.environment.EnvironmentCoefficients (docs/environment.md)
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ the residual is the sum of the terms below, each one function of this module::
     gravity               - ∫ m g·δr
     end_loads             - Σ_ends (F·δr + M_e δθ)                     (point terms at the end vertices)
     external_loads        - ∫ f_ext·δr + q_ext δθ
+    environment           - ∫ (f·δr + q_z δθ) dv                      (docs/environment.md; only with one)
 
 ``(pT, pQ) = (1, 0)`` (Kirchhoff) or ``(3, 2)`` (Tjavaras, the box method's default).
 Free ends are natural (``N = M = 0``); an end load makes ``N(1) = F_head``,
@@ -44,6 +45,7 @@ from typing import Any
 import ufl
 
 from fem_rod.forms.coefficients import HEAD, TAIL, Measures, RodCoefficients
+from fem_rod.forms.environment import planar_environment_term
 from fem_rod.forms.laws import coulomb_friction, elastic_moment, muscle_couple, strain_law
 
 # Order of the fields in the mixed space.
@@ -197,8 +199,15 @@ def external_loads(x: PlanarState, v, c: RodCoefficients, model, m: Measures):
     return -(ufl.dot(c.external.force, v[POSITION]) + c.external.couple * v[ANGLE]) * m.dx
 
 
+def environment(x: PlanarState, v, c: RodCoefficients, model, m: Measures):
+    """- ∫ (f·δr + q_z δθ) dv: the environment's load at the nodes (forms/environment.py); none without one."""
+    if c.environment is None:
+        return 0
+    return planar_environment_term(x, v, c, POSITION, ANGLE, m)
+
+
 TERMS = (inertia, rotary_inertia, internal_force, kirchhoff_constraint, axial_law, moment_law, moment_balance,
-         muscle_torque, ground_friction, gravity, end_loads, external_loads)
+         muscle_torque, ground_friction, gravity, end_loads, external_loads, environment)
 
 
 def planar_rod_residual(u, v, past: History, c: RodCoefficients, model: PlanarRodModel, measures: Measures):

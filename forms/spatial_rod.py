@@ -21,6 +21,7 @@ residual is the sum of the terms below, each one function of this module::
     gravity               - ∫ m g·δr
     end_loads             - Σ_ends (F·δr + M_e·δφ)                       (point terms at the end vertices)
     external_loads        - ∫ f_ext·δr + q_ext·δψ
+    environment           - ∫ (f·δr + q·δψ) dv                         (docs/environment.md; only with one)
 
 ``(pT, pQ) = (1, 0)`` (Kirchhoff) or ``(3, 2)`` (Tjavaras). The actuation wave ``w`` acts
 about ``d = (0, a, 1)`` (local; ``a = actuation.out_of_plane``): ``M_act = c_M w d`` and
@@ -57,6 +58,7 @@ import ufl
 
 from fem_rod.forms import quaternion as quat
 from fem_rod.forms.coefficients import HEAD, TAIL, Measures, RodCoefficients
+from fem_rod.forms.environment import spatial_environment_term
 from fem_rod.forms.laws import coulomb_friction, elastic_moment, in_plane_normal, muscle_couple, strain_law
 
 # Order of the fields in the mixed space.
@@ -247,8 +249,15 @@ def external_loads(x: SpatialState, v: SpatialTests, c: RodCoefficients, model, 
     return -(ufl.dot(c.external.force, v.r) + ufl.dot(c.external.couple, v.rotation)) * m.dx
 
 
+def environment(x: SpatialState, v: SpatialTests, c: RodCoefficients, model, m: Measures):
+    """- ∫ (f·δr + q·δψ) dv: the environment's load at the nodes (forms/environment.py); none without one."""
+    if c.environment is None:
+        return 0
+    return spatial_environment_term(x, v, c, m)
+
+
 TERMS = (inertia, rotary_inertia, internal_force, kirchhoff_constraint, axial_law, moment_law, moment_balance,
-         muscle_torque, unit_norm, ground_friction, gravity, end_loads, external_loads)
+         muscle_torque, unit_norm, ground_friction, gravity, end_loads, external_loads, environment)
 
 
 def spatial_rod_residual(u, v, past: History, c: RodCoefficients, model: SpatialRodModel, measures: Measures):

@@ -7,7 +7,7 @@ of bending, ``body.bending_inertia``), ``U = ½ ∫ (EI |Ω_bend - Ω0|² + GJ �
 
     dE/dt = P_muscle - D_damping + P_ground + P_gravity + P_ends,
     P_muscle = ∫ p ds,  D_damping = ∫ EI α |∂Ω/∂t|² ds (+ EA α_a ε̇²),  P_ground = ∫ F_e·V ds,
-    P_gravity = ∫ m g·V ds,  P_ends = [T·V + M·ω]_{s=0}^{s=L},
+    P_gravity = ∫ m g·V ds (g: loads.gravity and the environment's, docs/environment.md),  P_ends = [T·V + M·ω]_{s=0}^{s=L},
 
 with ``p`` the actuation's power density (``ω·Q`` or ``M_act ∂Ω_b/∂t``) and ``P_ends``
 the power of the end loads and supports (MODEL.md §6: the load on the head is
@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import trapezoid
 
+from fem_rod.physics.environment import gravity_vector as environment_gravity
 from fem_rod.scene.model import Scene
 from fem_rod.trajectory import Trajectory
 
@@ -99,6 +100,7 @@ def energy_budget(traj: Trajectory, scene: Scene) -> EnergyBudget:
     muscle_rate = integrate(traj["muscle_power"])
     ground_rate = integrate(dot(traj["F"], traj["V"]))
     gravity = np.zeros(3) if scene.loads.gravity is None else np.asarray(scene.loads.gravity, dtype=float)
+    gravity = gravity + environment_gravity(scene)   # a slope's, or all of it with contact (docs/environment.md)
     gravity_rate = integrate(traj["V"] @ gravity)
     end_power = dot(traj["T"], traj["V"]) + dot(traj["M"], traj["omega"])
     end_rate = np.zeros(traj.t.size)

@@ -49,6 +49,11 @@ GROUP_ALIASES: dict[str, tuple[str, ...]] = {
     "periods": ("run", "periods"),
     "protocol": ("run", "protocol"),
     "dim": ("dim",),
+    # the environment (docs/environment.md): the ground's tilt in degrees; resistive-force coefficients
+    # (giving them adds the medium)
+    "slope": ("environment", "slope"),
+    "C_t": ("environment", "medium", "C_t"),
+    "C_n": ("environment", "medium", "C_n"),
 }
 # SI file keys that hold a dimensionless field under another name (two overrides of one quantity clash).
 SI_KEY_OF_GROUP = {("ground", "mu_n"): ("ground", "kappa2"), ("ground", "mu_t"): ("ground", "kappa1"),
@@ -115,8 +120,9 @@ def load_scene(source: str | Path | Mapping[str, Any], overrides: Iterable[str] 
     except SceneError as exc:
         raise SceneError(problems + exc.problems, label) from None
     from fem_rod.scene.checks import resolution_problems
+    from fem_rod.scene.environment import environment_problems
 
-    problems += resolution_problems(scene)
+    problems += resolution_problems(scene) + environment_problems(scene)
     if problems:
         raise SceneError(problems, label)
     return scene

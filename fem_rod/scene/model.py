@@ -17,6 +17,8 @@ from typing import Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
+from fem_rod.scene.environment import Environment
+
 
 # (1+ε) powers (pT, pQ) of the moment balance: Tjavaras' (1+ε)³ τ×T + (1+ε)² Q, or Kirchhoff's.
 MOMENT_POWERS = {"tjavaras": (3, 2), "kirchhoff": (1, 0)}
@@ -367,6 +369,7 @@ class Scene(StrictModel):
     dim: Literal[2, 3] = 2
     body: Body = Field(default_factory=Body)
     ground: Optional[Ground] = None
+    environment: Optional[Environment] = None      # absent: the flat, uniform plane of MODEL.md §4
     actuation: Optional[Actuation] = None
     initial: InitialState = Field(default_factory=InitialState)
     ends: Ends = Field(default_factory=Ends)

@@ -175,7 +175,9 @@ def scene_problems(scene: Scene) -> list[str]:
             problems += _planar_end_problems(field_name, end)
     if scene.dim == 2 and scene.loads.gravity is not None and scene.loads.gravity[2] != 0.0:
         problems.append("loads.gravity: a planar scene (dim = 2) moves in the x–y plane; gz must be 0")
-    return problems
+    from fem_rod.scene.environment import environment_problems
+
+    return problems + environment_problems(scene)
 
 
 def _planar_end_problems(field_name: str, end) -> list[str]:

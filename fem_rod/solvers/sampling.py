@@ -8,6 +8,8 @@ angular velocity, strain: global components at the nodes) and hands it to
 * the in-plane contact normal ``n̂`` (the frame's ``n`` in a planar scene, ``k × τ/|k × τ|`` in 3D);
 * the ground force per unstretched length ``F = (1+ε)(F_τ τ + F_n n̂)`` of the friction law
   (:mod:`fem_rod.physics.friction`), minus ``(1+ε) c V_z k`` where the 3D plane carries the body;
+  with an ``[environment]``, the force of its law (friction, contact, drag; docs/environment.md §5)
+  without the slope's gravity;
 * the muscle torque ``Q = (1+ε)^pQ R Q_loc`` and active moment ``R M_act`` of the wave
   (:func:`fem_rod.physics.actuation.muscle_loads`), and the actuation's power density
   (:func:`fem_rod.physics.actuation.muscle_power`).
@@ -19,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fem_rod.physics.actuation import muscle_loads, muscle_power
+from fem_rod.physics.environment import environment_loads_at_nodes, environment_parameters, gravity_vector
 from fem_rod.physics.friction import friction_forces, in_plane_normal
 from fem_rod.scene.model import Scene
 from fem_rod.solvers.base import Sample
@@ -56,6 +59,16 @@ def to_global(frames: np.ndarray, local: np.ndarray) -> np.ndarray:
     return np.einsum("nij,ni->nj", frames, local)
 
 
+def environment_force(primal: PrimalFields, scene: Scene, static: bool = False) -> np.ndarray:
+    """The environment's force per unstretched length at the nodes (:mod:`fem_rod.physics.environment`),
+    without the slope's gravity (the energy budget's gravity work), from the sampled fields."""
+    par, fields = environment_parameters(scene)
+    velocity = np.zeros_like(primal.V) if static else primal.V
+    force, _ = environment_loads_at_nodes(primal.r, velocity, primal.omega, primal.frames[:, 0], 1.0 + primal.eps,
+                                          par, fields)
+    return force - gravity_vector(scene)
+
+
 def complete_sample(primal: PrimalFields, scene: Scene, static: bool = False) -> Sample:
     """The full :class:`Sample` (every name of ``SAMPLE_FIELDS``) from a solver's primal fields."""
     frames, velocity = primal.frames, primal.V
@@ -64,7 +77,9 @@ def complete_sample(primal: PrimalFields, scene: Scene, static: bool = False) ->
     stretch = 1.0 + primal.eps
     force = np.zeros_like(velocity)
     ground = scene.ground
-    if ground is not None:
+    if scene.environment is not None:   # it carries the ground too (docs/environment.md §5)
+        force = environment_force(primal, scene, static)
+    elif ground is not None:
         f_t, f_n = friction_forces(np.einsum("ij,ij->i", velocity, tangent), np.einsum("ij,ij->i", velocity, normal),
                                    ground.kappa2, ground.forward_ratio, ground.backward_ratio, ground.eps_v)
         force = (stretch * f_t)[:, None] * tangent + (stretch * f_n)[:, None] * normal

@@ -14,6 +14,7 @@ import numpy as np
 from fem_rod.initial import end_positions
 from fem_rod.physics import ends as end_conditions
 from fem_rod.solvers.base import require_features
+from fem_rod.solvers.box.environment import BoxEnvironment
 from fem_rod.solvers.state import pack_levels, unpack_levels
 from fem_rod.time_schemes import get_scheme
 
@@ -42,6 +43,7 @@ class BoxLevels:
         self._anchored = self.static or any(end_conditions.holds_position(end) for _, end in
                                             end_conditions.ends_of(scene))
         self._par = self._parameters(scene)
+        self._environment = BoxEnvironment(scene, n - 1)
         self._dt_previous: float | None = None
         self.time = 0.0
         self.newton_iterations = 0
@@ -59,7 +61,7 @@ class BoxLevels:
         par[eq.P_EI] = body.EI
         par[eq.P_ALPHA] = body.alpha
         par[eq.P_PT], par[eq.P_PQ] = body.moment_powers
-        if ground is not None:
+        if ground is not None and scene.environment is None:   # with one, the environment carries the ground
             par[eq.P_GROUND] = 1.0
             par[eq.P_KAPPA2] = ground.kappa2
             par[eq.P_KF] = ground.forward_ratio
@@ -69,6 +71,15 @@ class BoxLevels:
         par[eq.P_GRAVITY] = 1.0 if scene.loads.gravity is not None else 0.0
         self._model_parameters(scene, par)
         return par
+
+    def _environment_arguments(self, coefficients: tuple[float, float], dt: float, current, previous) -> tuple:
+        """The rows' environment arguments of a step, ``(par, fields, cell data)``, or () without one:
+        the cells' position history from the chains of the past levels (docs/environment.md §5)."""
+        environment = self._environment
+        if not environment.on:
+            return ()
+        chains = [self._chain(current)] + ([self._chain(previous)] if previous is not None else [])
+        return environment.par, environment.fields, environment.cell_data(chains, coefficients, dt)
 
     def _model_parameters(self, scene, par: np.ndarray) -> None:
         """Parameters only one model has (none by default)."""

@@ -151,9 +151,10 @@ class PlanarBoxSolver(BoxLevels):
 
         guess = self._predictor(dt)
         numerics = self.scene.numerics
+        environment = self._environment_arguments((a1, a2), dt, current, previous)
         y_new, status, iterations, residual, newton_step = eq.solve_step(
             history, strain_history, active, torque, par, guess, numerics.newton_tol, numerics.residual_tol,
-            numerics.newton_max_iter, 1.0 / 64.0)
+            numerics.newton_max_iter, 1.0 / 64.0, *environment)
         report = step_report(status, iterations, residual, newton_step, numerics.newton_max_iter)
         self.newton_iterations += report.iterations
         if not report.converged:

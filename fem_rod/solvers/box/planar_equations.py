@@ -41,6 +41,7 @@ import numpy as np
 from fem_rod.physics.friction import friction_and_slopes
 from fem_rod.physics.material import moment_component, strain_from_tension, strain_slope
 from fem_rod.solvers import newton
+from fem_rod.solvers.box.environment import planar_cell_loads, planar_cell_slopes
 
 
 N_FIELDS = 6
@@ -75,12 +76,15 @@ def nodal_moment(curvature, curvature_history, active, par):
 
 
 @numba.njit(cache=True)
-def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac_right, with_jacobian):
+def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac_right, with_jacobian,
+             env_par=None, env_fields=None, env_cell=None):
     """The six box equations of one cell, and their derivatives by the two nodes.
 
     Each row is a difference term over ``Δs`` plus a function ``G(u)`` of the
     cell means ``u = (y_l + y_r)/2`` (the rates are linear in ``u``), so
-    ``∂R/∂y_l = -D/Δs + ½ ∂G/∂u`` and ``∂R/∂y_r = D/Δs + ½ ∂G/∂u``.
+    ``∂R/∂y_l = -D/Δs + ½ ∂G/∂u`` and ``∂R/∂y_r = D/Δs + ½ ∂G/∂u``. With an environment
+    (``env_par``, ``env_fields``, this cell's ``env_cell``: :mod:`fem_rod.solvers.box.environment`)
+    its load joins the momentum and moment rows.
     """
     ds, c0, mass = par[P_DS], par[P_C0], par[P_MASS]
     eps_slope = strain_slope(par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0)
@@ -123,6 +127,20 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     out[3] = (yr[3] - yl[3]) / ds + kb * vt - e * w
     out[4] = (yr[4] - yl[4]) / ds - kb
     out[5] = (mr - ml) / ds + e_pt * tn + e_pq * torque
+    if env_par is not None:   # the environment's load (docs/environment.md §5)
+        env_u = np.array([tt, tn, vt, vn, 0.5 * (yl[4] + yr[4]), kb])
+        env_out = np.empty(3)
+        env_slopes = np.zeros((3, N_FIELDS))
+        hist_e, hist_theta = 0.5 * (hel + her), 0.5 * (hl[4] + hr[4])
+        if with_jacobian:
+            planar_cell_slopes(env_u, hist_e, hist_theta, par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0, env_par,
+                               env_fields, env_cell, env_out, env_slopes)
+        else:
+            planar_cell_loads(env_u, hist_e, hist_theta, par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0, env_par,
+                              env_fields, env_cell, env_out)
+        out[0] += env_out[0]
+        out[1] += env_out[1]
+        out[5] += env_out[2]
     if not with_jacobian:
         return
     g = np.zeros((N_FIELDS, N_FIELDS))  # ∂G/∂u
@@ -154,6 +172,11 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     de_pq = p_q * e ** (p_q - 1) if p_q > 0 else 0.0
     g[5, 0] = eps_slope * (de_pt * tn + de_pq * torque)
     g[5, 1] = e_pt
+    if env_par is not None:
+        for j in range(N_FIELDS):
+            g[0, j] += env_slopes[0, j]
+            g[1, j] += env_slopes[1, j]
+            g[5, j] += env_slopes[2, j]
     for i in range(N_FIELDS):
         for j in range(N_FIELDS):
             jac_left[i, j] = 0.5 * g[i, j]
@@ -199,8 +222,10 @@ def end_rows(y, h, active, par, base, out, jac):
 
 
 @numba.njit(cache=True)
-def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian):
+def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, env_par=None, env_fields=None, env_cells=None):
     """Residual ``rhs`` (flat, rows ordered tail BC, boxes, head BC) and band matrix ``ab``.
+
+    ``env_par``, ``env_fields``, ``env_cells`` (one row a cell): the environment, if the scene has one.
 
     ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`).
 
@@ -223,8 +248,12 @@ def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian):
     jac_right = np.empty((N_FIELDS, N_FIELDS))
     for k in range(last):
         row0 = TAIL_ROWS + N_FIELDS * k
-        box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
-                 torque[k], par, out, jac_left, jac_right, with_jacobian)
+        if env_par is None:
+            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
+                     torque[k], par, out, jac_left, jac_right, with_jacobian)
+        else:
+            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
+                     torque[k], par, out, jac_left, jac_right, with_jacobian, env_par, env_fields, env_cells[k])
         for i in range(N_FIELDS):
             rhs[row0 + i] = out[i]
         if not with_jacobian:
@@ -239,7 +268,8 @@ def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian):
 
 
 @numba.njit(cache=True)
-def solve_step(history, strain_history, active, torque, par, y0, tol, residual_tol, max_iter, min_step):
+def solve_step(history, strain_history, active, torque, par, y0, tol, residual_tol, max_iter, min_step,
+               env_par=None, env_fields=None, env_cells=None):
     """Newton solve of one time step (pattern and convergence test of :mod:`fem_rod.solvers.newton`).
 
     Returns (y, status, iterations, scaled residual, scaled full Newton step).
@@ -247,7 +277,7 @@ def solve_step(history, strain_history, active, torque, par, y0, tol, residual_t
     ab, rhs, delta, ipiv, ints, weights = newton.workspace(y0.size, BANDS[0], BANDS[1])
     y = y0.copy()
     trial = np.empty_like(y)
-    assemble(y, history, strain_history, active, torque, par, ab, rhs, True)
+    assemble(y, history, strain_history, active, torque, par, ab, rhs, True, env_par, env_fields, env_cells)
     norm = newton.norm(rhs)
     residual, newton_step = np.inf, np.inf
     for iteration in range(1, max_iter + 1):
@@ -258,7 +288,8 @@ def solve_step(history, strain_history, active, torque, par, y0, tol, residual_t
         step = 1.0
         while True:
             newton.trial_point(y, delta, step, trial)
-            assemble(trial, history, strain_history, active, torque, par, ab, rhs, False)
+            assemble(trial, history, strain_history, active, torque, par, ab, rhs, False, env_par, env_fields,
+                     env_cells)
             trial_norm = newton.norm(rhs)
             if newton.line_search_done(trial_norm, norm, step, min_step):
                 break
@@ -267,6 +298,6 @@ def solve_step(history, strain_history, active, torque, par, y0, tol, residual_t
                                                              residual_tol)
         if status >= 0:
             return y, status, iteration, residual, newton_step
-        assemble(y, history, strain_history, active, torque, par, ab, rhs, True)
+        assemble(y, history, strain_history, active, torque, par, ab, rhs, True, env_par, env_fields, env_cells)
         norm = newton.norm(rhs)
     return y, newton.MAX_ITER, max_iter, residual, newton_step

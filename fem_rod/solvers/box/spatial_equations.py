@@ -61,6 +61,7 @@ from fem_rod.physics.friction import friction_and_slopes, in_plane_normal_local
 from fem_rod.physics.material import moment_component, strain_from_tension
 from fem_rod.physics.rotations import C_matrix, C_matrix_beta, relative_rotation_vector_into, tan_over_x
 from fem_rod.solvers import newton
+from fem_rod.solvers.box.environment import spatial_cell_loads
 
 N_FIELDS = 13
 T_TAN, T_NOR, T_BIN, V_TAN, V_NOR, V_BIN, BETA0, BETA1, BETA2, BETA3, K_TAN, K_NOR, K_BIN = range(N_FIELDS)
@@ -146,8 +147,9 @@ def nodal_angular_velocities(y, beta_past, omega_coef):
 
 
 @numba.njit(cache=True)
-def cell_terms(z, data, par, out):
-    """G(ū, ω̄): every term of the 13 box rows except the differences (``z = [ū, ω̄]``)."""
+def cell_terms(z, data, par, out, env_par=None, env_fields=None, env_cell=None):
+    """G(ū, ω̄): every term of the 13 box rows except the differences (``z = [ū, ω̄]``); with an
+    environment (:mod:`fem_rod.solvers.box.environment`) its load joins the momentum and moment rows."""
     ds, c0, mass = par[P_DS], par[P_C0], par[P_MASS]
     alpha, rotary = par[P_ALPHA], par[P_ROTARY]
     tt, tn, tb = z[0], z[1], z[2]
@@ -215,6 +217,8 @@ def cell_terms(z, data, par, out):
     out[10] = kn * mb - kb * mn + e_pq * data[D_TORQUE] - rotary * twist_rate
     out[11] = kb * mt - kt * mb - e_pt * tb + e_pq * data[D_TORQUE + 1] - rotary * wt * wb
     out[12] = kt * mn - kn * mt + e_pt * tn + e_pq * data[D_TORQUE + 2] + rotary * wt * wn
+    if env_par is not None:   # the environment's load (docs/environment.md §5)
+        spatial_cell_loads(z, e, c0, env_par, env_fields, env_cell, out)
 
 
 @numba.njit(cache=True)
@@ -278,14 +282,15 @@ def end_rows(y, moment, slopes, par, base, out, jac):
 
 @numba.njit(cache=True)
 def assemble(y, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par,
-             ab, rhs, with_jacobian):
+             ab, rhs, with_jacobian, env_par=None, env_fields=None, env_cells=None):
     """Residual ``rhs`` (flat; rows: tail BC, boxes, head BC) and band matrix ``ab``.
 
     ``history``/``strain_history``/``twist_history``: history parts of the BDF rates of
     ``y``, ``ε`` and ``ω_τ`` at the nodes (``∂y/∂t = c0 y + h``); ``beta_past`` (2, N, 4) the
     frames of the two previous levels, ``omega_coef = [a1/Δt, a2/Δt]``; ``active`` (N, 3)
     the active moment at the nodes, ``torque`` (N-1, 3) Q at the cell midpoints (local).
-    ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`).
+    ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`). ``env_par``, ``env_fields``,
+    ``env_cells`` (one row a cell): the environment, if the scene has one.
     """
     n_nodes = y.shape[0]
     last = n_nodes - 1
@@ -343,7 +348,10 @@ def assemble(y, history, strain_history, beta_past, omega_coef, twist_history, a
         data[D_TWIST_HISTORY] = 0.5 * (twist_history[k] + twist_history[k + 1])
         for i in range(N_FIELDS):
             z[i] = 0.5 * (y[k, i] + y[k + 1, i])
-        cell_terms(z, data, par, g)
+        if env_par is None:
+            cell_terms(z, data, par, g)
+        else:
+            cell_terms(z, data, par, g, env_par, env_fields, env_cells[k])
         row0 = TAIL_ROWS + N_FIELDS * k
         for i in range(K_TAN):
             rhs[row0 + i] = (y[k + 1, i] - y[k, i]) / ds + g[i]
@@ -355,7 +363,10 @@ def assemble(y, history, strain_history, beta_past, omega_coef, twist_history, a
             for i in range(N_CELL_INPUTS):
                 z_c[i] = z[i]
             z_c[j] += 1j * COMPLEX_STEP
-            cell_terms(z_c, data, par, g_c)
+            if env_par is None:
+                cell_terms(z_c, data, par, g_c)
+            else:
+                cell_terms(z_c, data, par, g_c, env_par, env_fields, env_cells[k])
             for i in range(N_FIELDS):
                 g_z[i, j] = g_c[i].imag / COMPLEX_STEP
         for i in range(N_FIELDS):
@@ -376,7 +387,7 @@ def assemble(y, history, strain_history, beta_past, omega_coef, twist_history, a
 
 @numba.njit(cache=True)
 def solve_step(history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, y0, tol,
-               residual_tol, max_iter, min_step):
+               residual_tol, max_iter, min_step, env_par=None, env_fields=None, env_cells=None):
     """Newton solve of one time step (pattern and convergence test of :mod:`fem_rod.solvers.newton`).
 
     Returns (y, status, iterations, scaled residual, scaled full Newton step).
@@ -385,7 +396,7 @@ def solve_step(history, strain_history, beta_past, omega_coef, twist_history, ac
     y = y0.copy()
     trial = np.empty_like(y)
     assemble(y, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, ab, rhs,
-             True)
+             True, env_par, env_fields, env_cells)
     norm = newton.norm(rhs)
     residual, newton_step = np.inf, np.inf
     for iteration in range(1, max_iter + 1):
@@ -397,7 +408,7 @@ def solve_step(history, strain_history, beta_past, omega_coef, twist_history, ac
         while True:
             newton.trial_point(y, delta, step, trial)
             assemble(trial, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par,
-                     ab, rhs, False)
+                     ab, rhs, False, env_par, env_fields, env_cells)
             trial_norm = newton.norm(rhs)
             if newton.line_search_done(trial_norm, norm, step, min_step):
                 break
@@ -407,6 +418,6 @@ def solve_step(history, strain_history, beta_past, omega_coef, twist_history, ac
         if status >= 0:
             return y, status, iteration, residual, newton_step
         assemble(y, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, ab, rhs,
-                 True)
+                 True, env_par, env_fields, env_cells)
         norm = newton.norm(rhs)
     return y, newton.MAX_ITER, max_iter, residual, newton_step

@@ -36,6 +36,7 @@ from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.actuation import moment_scale, wave as actuation_wave
 from fem_rod.solvers.base import Sample, StepReport
 from fem_rod.solvers.fem import compat, snes as newton
+from fem_rod.solvers.fem.environment import FemEnvironment
 from fem_rod.solvers.sampling import complete_sample
 from fem_rod.time_schemes import get_scheme
 
@@ -87,7 +88,8 @@ class FemStepping:
                                self._constant(0.0) if couple_size == 1 else self._vector(3),
                                self._constant(0.0) if couple_size == 1 else self._vector(3))
         friction = None
-        if ground is not None:
+        self.environment = FemEnvironment(self) if scene.environment is not None else None
+        if ground is not None and self.environment is None:   # with an environment, it carries the ground
             friction = Friction(self._constant(ground.kappa2), self._constant(ground.forward_ratio),
                                 self._constant(ground.backward_ratio), self._constant(ground.eps_v),
                                 self._constant(ground.support_damping) if self.dim == 3 else None)
@@ -112,7 +114,7 @@ class FemStepping:
                               self._constant(body.alpha_axial), natural_curvature,
                               tuple(self._constant(float(p)) for p in body.moment_powers), **material),
             inertia=inertia, gravity=self._vector(size), friction=friction, muscles=muscles, ends=ends,
-            external=external)
+            external=external, environment=None if self.environment is None else self.environment.coefficients)
 
     def _end_load_kinds(self) -> tuple:
         """Per end: its load kind ("dead"/"follower") when it carries a force or moment, else None."""
@@ -185,6 +187,8 @@ class FemStepping:
     def _assemble_residual(self, snes, x, b) -> None:
         started = wallclock.perf_counter()
         self._load(x)
+        if self.environment is not None:
+            self.environment.update(self.u.x.array)
         compat.assemble_vector_into(b, self._residual_form)
         if self._held_rows.size:
             compat.replace_rows(b, self._held_rows, x.getValues(self._held_rows) - self._held_values)
@@ -193,6 +197,8 @@ class FemStepping:
     def _assemble_jacobian(self, snes, x, A, P) -> None:
         started = wallclock.perf_counter()
         self._load(x)
+        if self.environment is not None:
+            self.environment.update(self.u.x.array)
         compat.assemble_matrix_into(A, self._jacobian_form)
         compat.identity_rows(A, self._held_rows)
         self._test.linearised_at(snes, x, A)

@@ -1,0 +1,136 @@
+"""Where the environment enters the box rows (docs/environment.md §5, "Box rows").
+
+The load ``(f, q)`` of :func:`fem_rod.physics.environment.environment_loads` joins the
+momentum rows (``f``) and the moment rows (``q``) of each cell, evaluated at the cell
+means of the unknowns, as every other undifferentiated term of a box. The cell's position
+is not an unknown; it follows from the cell's own velocity unknowns through the BDF rule
+of the step, ``ṙ = c0 r + h_r``:
+
+    r_c = (R(ū) V̄ - h̄_r)/c0,
+
+``h̄_r`` the history part of the chain midpoints of the past levels (column
+``CELL_R_HISTORY`` of the cell data, :meth:`BoxEnvironment.cell_data`). Derivatives by
+complex step through the law (exact to round-off): :func:`planar_cell_loads` by the six
+cell means of the planar rows, :func:`spatial_cell_loads` inside the 3D rows' cell
+function, whose complex step covers it.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from fem_rod.physics import environment as law
+from fem_rod.physics.material import strain_from_tension
+
+COMPLEX_STEP = 1e-30
+
+
+@numba.njit(cache=True)
+def planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out):
+    """(f·τ, f·n, q·k) at the cell means ``u = [T_τ, T_n, V_τ, V_n, θ, Ω_b]`` of a planar box."""
+    e = 1.0 + strain_from_tension(u[0], strain_history, compliance, alpha_axial, c0)
+    cos_t, sin_t = np.cos(u[4]), np.sin(u[4])
+    zero = 0.0 * u[0]
+    tau = np.empty(3, u.dtype)
+    tau[0], tau[1], tau[2] = cos_t, sin_t, zero
+    v = np.empty(3, u.dtype)
+    v[0] = u[2] * cos_t - u[3] * sin_t
+    v[1] = u[2] * sin_t + u[3] * cos_t
+    v[2] = zero
+    r = np.empty(3, u.dtype)
+    for i in range(3):
+        r[i] = (v[i] - cell[law.CELL_R_HISTORY + i]) / c0
+    omega = np.empty(3, u.dtype)
+    omega[0], omega[1], omega[2] = zero, zero, c0 * u[4] + angle_history
+    loads = np.empty(6, u.dtype)
+    law.environment_loads(r, v, omega, tau, e, env_par, fields, cell, loads)
+    out[0] = loads[0] * cos_t + loads[1] * sin_t
+    out[1] = -loads[0] * sin_t + loads[1] * cos_t
+    out[2] = loads[5]
+
+
+@numba.njit(cache=True)
+def planar_cell_slopes(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
+                       slopes):
+    """:func:`planar_cell_loads` into ``out`` (3) and its derivatives by ``u`` into ``slopes`` (3, 6)."""
+    planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out)
+    u_c = np.empty(6, np.complex128)
+    out_c = np.empty(3, np.complex128)
+    for j in range(6):
+        for i in range(6):
+            u_c[i] = u[i]
+        u_c[j] += 1j * COMPLEX_STEP
+        planar_cell_loads(u_c, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell,
+                          out_c)
+        for i in range(3):
+            slopes[i, j] = out_c[i].imag / COMPLEX_STEP
+
+
+@numba.njit(cache=True)
+def spatial_cell_loads(z, e, c0, env_par, fields, cell, out):
+    """Add C(β̄) f to the momentum rows (0–2) and C(β̄) q to the moment rows (10–12) of a 3D box.
+
+    ``z = [ū (13), ω̄ (3)]``: local components; the frame is ``C(β̄)/|β̄|²`` (a rotation)."""
+    b0, b1, b2, b3 = z[6], z[7], z[8], z[9]
+    norm2 = b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3
+    C = np.empty((3, 3), z.dtype)
+    C[0, 0] = b0 * b0 + b1 * b1 - b2 * b2 - b3 * b3
+    C[0, 1] = 2.0 * (b1 * b2 + b0 * b3)
+    C[0, 2] = 2.0 * (b1 * b3 - b0 * b2)
+    C[1, 0] = 2.0 * (b1 * b2 - b0 * b3)
+    C[1, 1] = b0 * b0 - b1 * b1 + b2 * b2 - b3 * b3
+    C[1, 2] = 2.0 * (b2 * b3 + b0 * b1)
+    C[2, 0] = 2.0 * (b1 * b3 + b0 * b2)
+    C[2, 1] = 2.0 * (b2 * b3 - b0 * b1)
+    C[2, 2] = b0 * b0 - b1 * b1 - b2 * b2 + b3 * b3
+    for i in range(3):
+        for j in range(3):
+            C[i, j] = C[i, j] / norm2
+    v = np.empty(3, z.dtype)
+    omega = np.empty(3, z.dtype)
+    tau = np.empty(3, z.dtype)
+    r = np.empty(3, z.dtype)
+    for j in range(3):   # global components: R x = Cᵀ x
+        v[j] = C[0, j] * z[3] + C[1, j] * z[4] + C[2, j] * z[5]
+        omega[j] = C[0, j] * z[13] + C[1, j] * z[14] + C[2, j] * z[15]
+        tau[j] = C[0, j]
+        r[j] = (v[j] - cell[law.CELL_R_HISTORY + j]) / c0
+    loads = np.empty(6, z.dtype)
+    law.environment_loads(r, v, omega, tau, e, env_par, fields, cell, loads)
+    for i in range(3):
+        force = C[i, 0] * loads[0] + C[i, 1] * loads[1] + C[i, 2] * loads[2]
+        couple = C[i, 0] * loads[3] + C[i, 1] * loads[4] + C[i, 2] * loads[5]
+        out[i] += force
+        out[10 + i] += couple
+
+
+class BoxEnvironment:
+    """The environment arrays of one box solver: parameters, field programs and per-step cell data."""
+
+    def __init__(self, scene, n_cells: int):
+        self.par, self.fields = law.environment_parameters(scene)
+        self.on = scene.environment is not None
+        self._cells = np.zeros((n_cells, law.CELL_FREE))
+
+    @property
+    def carries_ground(self) -> bool:
+        """With an environment, its law holds the ground's friction (the rows' own is off)."""
+        return self.on
+
+    def cell_data(self, chains: list[np.ndarray], coefficients: tuple[float, ...], dt: float) -> np.ndarray:
+        """The cells' data of a step: ``h̄_r = Σ_j a_j r̄_{n-j}/Δt`` from the chain positions (N, 3) of the
+        past levels (newest first) and the BDF coefficients ``(a1, a2)``."""
+        cells = self._cells
+        if not self.on:
+            return cells
+        cells[:, law.CELL_R_HISTORY:law.CELL_R_HISTORY + 3] = 0.0
+        for chain, a in zip(chains, coefficients):
+            if a != 0.0:
+                cells[:, law.CELL_R_HISTORY:law.CELL_R_HISTORY + 3] += a * 0.5 * (chain[1:] + chain[:-1])
+        cells[:, law.CELL_R_HISTORY:law.CELL_R_HISTORY + 3] /= dt
+        return cells
+
+    @staticmethod
+    def cell_positions(cells: np.ndarray, velocities: np.ndarray, c0: float) -> np.ndarray:
+        """r_c = (R V̄ - h̄_r)/c0 for the cells' mean global velocities (n_cells, 3) (the rows' positions)."""
+        return (velocities - cells[:, law.CELL_R_HISTORY:law.CELL_R_HISTORY + 3]) / c0
