@@ -150,7 +150,8 @@ def scene_problems(scene: Scene) -> list[str]:
     init = scene.initial
     if init.shape == "natural" and init.mode > 0:
         problems.append("initial.mode: a free–free mode profile needs initial.shape = 'straight'")
-    if scene.loads.gravity is not None and scene.ground is not None:
+    contact = scene.environment is not None and scene.environment.contact is not None   # N from contact
+    if scene.loads.gravity is not None and scene.ground is not None and not contact:
         problems.append("loads.gravity: the ground already carries the weight (κ2 holds g); "
                         "gravity needs a scene without [ground]")
     if static:
