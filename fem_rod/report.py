@@ -78,6 +78,9 @@ def summary(result: Result, gait: Optional[GaitMetrics]) -> dict:
         "tail_position": _finite_list(traj["r"][-1, 0]),
         "tip_displacement": _finite_list(traj["r"][-1, -1] - traj["r"][0, -1]),
     }
+    from fem_rod.observables.contact import contact_observables
+
+    out.update(contact_observables(traj, scene))   # a ground that can be left (docs/environment.md); else nothing
     keys = ("stride", "stride_per_period", "travel_direction", "efficiency", "shape_ratio", "max_curvature",
             "curvature_amplitude", "amplitude_to_wavelength", "curvature_wave_direction", "speed",
             "mean_velocity", "thrust", "drag", "muscle_power", "periodic", "steady", "periodicity_residual",

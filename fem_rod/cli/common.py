@@ -8,8 +8,9 @@ EXIT_SOLVER_FAILED = 3       # the run did not finish as asked; what was compute
 EXIT_INTERRUPTED = 130       # Ctrl-C; rerunning the same command resumes where that is possible
 
 SET_HELP = ("override a scene value. A short name is a dimensionless group or numerics value of MODEL.md §1 "
-            "(alpha, EI, EA, GJ, Q, n_w, kappa1, kappa2, eps_v, N, dt, scheme, periods, protocol, dim), in units "
-            "of L, m, c and L/c whatever the file's units; a dotted key (body.EA, numerics.dt, ground.eps_v) is "
+            "(alpha, EI, EA, GJ, Q, n_w, kappa1, kappa2, eps_v, N, dt, scheme, periods, protocol, dim) or of "
+            "the environment (slope in degrees; C_t, C_n of a resistive-force medium, which giving them adds), in "
+            "units of L, m, c and L/c whatever the file's units; a dotted key (body.EA, numerics.dt, ground.eps_v) is "
             "the file's own key in the file's units (seconds, m/s in an SI file). VALUE is TOML; 'none' removes "
             "the key (--set ground.kappa1=none, --set ground=none). Give each field once")
 

@@ -194,6 +194,9 @@ def _describe(args) -> int:
           f"{scene.n_steps} steps")
     print(f"  run: {scene.run.periods:g} periods, measured over the last {scene.run.measure_periods}, "
           f"protocol {scene.run.protocol}")
+    from fem_rod.scene.environment import environment_summary
+
+    print("\n".join("  " + line for line in environment_summary(scene)))
     print("  defaults: numerics.dt = 0.005 L/c when a file gives none (a step for unforced reference cases; a "
           f"forced run needs T/{MIN_STEPS_PER_PERIOD} or finer and the demo scenes set T/50, the convergence "
           "study's choice); EA~ = 1e4 (nearly inextensible) in both kinds of file, so an SI file without EA gets "

@@ -442,3 +442,55 @@ def _coverage_problems(scene) -> list[str]:
                             f"y = {positions[k, 1]:.4g}) h = {heights[k]:.4g} > z = {positions[k, 2]:.4g} "
                             f"({above.size} nodes); lower the terrain under the start (allowed: h <= z)")
     return problems
+
+
+def environment_summary(scene) -> list[str]:
+    """Lines for ``fem-rod describe``: what the ``[environment]`` adds (docs/environment.md), in scene units."""
+    env = scene.environment
+    if env is None:
+        return ["environment: the flat, uniform ground of MODEL.md §4" if scene.ground is not None
+                else "environment: none (no ground, no medium)"]
+    from fem_rod.physics import environment as law
+
+    lines = ["environment (docs/environment.md):"]
+    gravity = law.gravity_value(scene)
+    if env.gravity is not None:
+        mu = f", ground friction μ_n = κ2/g~ = {scene.ground.kappa2 / gravity:.4g}" if scene.ground else ""
+        lines.append(f"  gravity g~ = {gravity:g}{mu}")
+    angle, uphill = law.tilt(scene)
+    if angle != 0.0:
+        heading = math.degrees(math.atan2(uphill[1], uphill[0]))
+        lines.append(f"  slope {math.degrees(angle):.4g} deg, uphill towards {heading:.4g} deg from x "
+                     f"(in-plane gravity {gravity * math.sin(angle):.4g} per length)")
+    if env.contact is not None:
+        c = env.contact
+        lines.append(f"  unilateral contact: k = {c.stiffness:g}, c = {c.damping_value:g}, smoothing {c.smoothing:g} "
+                     f"(sinks {gravity * math.cos(angle) / c.stiffness:.3g} at rest); friction from the actual normal "
+                     f"force; at the surface (rolling): {'yes' if c.at_surface else 'no'}")
+    elif scene.ground is not None:
+        lines.append("  the ground carries the weight (normal load κ2 (1+ε) cos φ)"
+                     + (f", 3D support -{scene.ground.support_damping:g} V_z" if scene.dim == 3 else ""))
+    if env.height is not None:
+        kind = (f"gridded {len(env.height.grid.x)} x {len(env.height.grid.y)} (bicubic spline)"
+                if env.height.grid is not None else
+                " + ".join(part.kind for part in env.height.components))
+        lines.append(f"  terrain z = h(x, y): {kind}")
+    if env.friction_map is not None:
+        fm = env.friction_map
+        if fm.patches is not None:
+            kind = f"{len(fm.patches)} patch(es)"
+        elif fm.stripes is not None:
+            kind = f"stripes, period {fm.stripes.period:g}, fraction {fm.stripes.fraction:g}"
+        else:
+            kind = f"grid {len(fm.grid.x)} x {len(fm.grid.y)} (bicubic spline)"
+        lines.append(f"  friction map: {kind}, edge width {fm.edge:g}")
+    if env.static_friction is not None and scene.ground is not None:
+        sf = env.static_friction
+        effective = law.effective_static_ratio(sf.ratio, sf.stribeck_speed, scene.ground.eps_v)
+        lines.append(f"  static friction: μ_s/μ_k = {sf.ratio:g} over the Stribeck speed {sf.stribeck_speed:g} "
+                     f"(the regularised law reaches {effective:.4g})")
+    if env.medium is not None:
+        c_t, c_n = law.medium_coefficients(scene)
+        source = "given" if env.medium.C_t is not None else f"{env.medium.formula} formula, viscosity {env.medium.viscosity:g}"
+        lines.append(f"  resistive-force medium: C_t = {c_t:.4g}, C_n = {c_n:.4g} ({source})")
+    return lines
