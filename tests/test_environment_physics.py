@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from fem_rod.simulation import simulate
-from tests.conftest import SOLVERS, make_scene
+from tests.conftest import SOLVERS, make_scene, needs_dolfinx
 
 GRAVITY = 10.0
 STIFF = {"EI": 50.0, "EA": 1.0e4, "alpha": 0.1}
@@ -47,16 +47,16 @@ def fitted_acceleration(traj, component, t0):
 
 # -- inclines ---------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("solver", SOLVERS)
-@pytest.mark.parametrize("dim,contact", [pytest.param(2, False, marks=pytest.mark.compat), (3, False),
-                                         pytest.param(3, True, marks=pytest.mark.compat)])
+# The carried 3D ground on the FEM shares the contact variant's form: one 3D FEM incline suffices.
+@pytest.mark.parametrize("solver,dim,contact", [
+    pytest.param("box", 2, False, marks=pytest.mark.compat), ("box", 3, False), ("box", 3, True),
+    pytest.param("fem", 2, False, marks=[pytest.mark.fem, needs_dolfinx, pytest.mark.compat]),
+    pytest.param("fem", 3, True, marks=[pytest.mark.fem, needs_dolfinx, pytest.mark.compat])])
 def test_a_rod_slides_down_an_incline_at_g_sin_minus_mu_cos(solver, dim, contact):
     mu, slope = 0.3, 30.0
     environment = {"gravity": GRAVITY, "slope": slope}
     if contact:
         environment["contact"] = {}
-    if dim == 3 and solver == "fem" and not contact:
-        pytest.skip("the carried 3D ground shares the contact variant's form; one 3D FEM incline suffices")
     traj = run(solver, dim, ground={"kappa1": 1.0, "kappa2": mu * GRAVITY, "eps_v": 1e-4}, environment=environment)
     phi = math.radians(slope)
     expected = GRAVITY * (math.sin(phi) - mu * math.cos(phi))
