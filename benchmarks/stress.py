@@ -39,7 +39,9 @@ BASE = ['body.moment_balance="kirchhoff"']
 
 
 def refined(overrides: list[str], scene) -> list[str]:
-    return overrides + [f"N={2 * scene.numerics.N - 1}", f"dt={scene.numerics.dt / 2}"]
+    """The case with twice the resolution of its own scene (the case's N or dt replaced, not given twice)."""
+    kept = [o for o in overrides if o.split("=")[0] not in ("N", "dt", "numerics.N", "numerics.dt")]
+    return kept + [f"N={2 * scene.numerics.N - 1}", f"dt={scene.numerics.dt / 2}"]
 
 
 def run_case(solver: str, overrides: list[str], periods: float, reference: bool, common: list[str]) -> dict:
