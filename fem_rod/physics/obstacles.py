@@ -1,0 +1,285 @@
+"""Contact of the rod's tube with rigid obstacles (docs/obstacles.md §1–§5).
+
+The one law. For obstacle ``j`` (record layout of :mod:`fem_rod.scene.obstacles`) and an axis
+point ``r`` moving at ``V``, with the gap ``g = d_j(r) - a`` and the outward normal ``ν``::
+
+    p   = k δ φ(-g/δ) + c_o (-ν·V) σ(-g/δ)               normal force per stretched length
+    f   = -μ_j k δ φ(-g/δ) w / sqrt(|w|² + ε_o²),  w = V - (ν·V) ν     contact friction
+    F_o = p ν + f
+
+``φ`` the softplus, ``σ = φ'`` the logistic, both clamped at ``±X_CUT`` (exactly zero force
+beyond the contact range ``g > X_CUT δ``). The law parameters are one vector
+(``L_STIFFNESS … L_RADIUS``).
+
+Implementations: :func:`contact_force` (numba, one obstacle, complex-step safe: the box
+rows differentiate it by complex step, :func:`force_and_slopes`), :func:`pair_forces`
+(numpy over (node, obstacle) pairs: sampling, observables, the energy budget) and the UFL
+twin :mod:`fem_rod.forms.obstacles`. ``tests/test_obstacles.py`` checks them pointwise.
+
+The spatial index :class:`ObstacleIndex` (``scipy.spatial.cKDTree`` on the peg centres)
+selects the obstacles near given points: CSR candidate lists for the box, ``K`` nearest
+slots for the FEM.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from scipy.special import spence
+
+from fem_rod.scene.obstacles import (N_RECORD, PEG, R_FRICTION, R_KIND, R_NX, R_NY, R_NZ, R_RADIUS, R_X, R_Y,
+                                     R_Z, WALL, ObstacleSet, Obstacles)
+
+X_CUT = 40.0
+L_STIFFNESS, L_DAMPING, L_SMOOTHING, L_EPS, L_RADIUS = range(5)
+N_LAW = 5
+FAR_AWAY = 1e6       # where unused FEM slots put their peg
+
+
+def law_parameters(obstacles: Obstacles, rod_radius: float) -> np.ndarray:
+    """The law vector ``[k, c_o, δ, ε_o, a]`` of a scene's obstacles and the rod's radius."""
+    return np.array([obstacles.stiffness, obstacles.damping, obstacles.smoothing, obstacles.contact_eps_v,
+                     rod_radius])
+
+
+def contact_range(law: np.ndarray) -> float:
+    """g_cut = X_CUT δ: obstacles farther than this from the tube exert exactly no force."""
+    return X_CUT * law[L_SMOOTHING]
+
+
+# -- the law, one obstacle, numba ------------------------------------------------------------
+
+@numba.njit(cache=True)
+def softplus_and_logistic(x):
+    """(φ(x), σ(x)) = (ln(1 + eˣ), 1/(1 + e⁻ˣ)) clamped at ±X_CUT (complex-step safe)."""
+    if x.real <= -X_CUT:
+        return 0.0 * x, 0.0 * x
+    if x.real >= X_CUT:
+        return x, 1.0 + 0.0 * x
+    ex = np.exp(x)
+    return np.log(1.0 + ex), ex / (1.0 + ex)
+
+
+@numba.njit(cache=True)
+def gap_and_normal(rx, ry, rz, record, rod_radius):
+    """(g, νx, νy, νz): the tube's gap to the obstacle and the outward normal at the axis point."""
+    if record[R_KIND] == PEG:
+        dx = rx - record[R_X]
+        dy = ry - record[R_Y]
+        rho = np.sqrt(dx * dx + dy * dy)
+        return rho - record[R_RADIUS] - rod_radius, dx / rho, dy / rho, 0.0 * rho
+    nx, ny, nz = record[R_NX], record[R_NY], record[R_NZ]
+    distance = nx * (rx - record[R_X]) + ny * (ry - record[R_Y]) + nz * (rz - record[R_Z])
+    return distance - rod_radius, nx + 0.0 * distance, ny + 0.0 * distance, nz + 0.0 * distance
+
+
+@numba.njit(cache=True)
+def contact_force(rx, ry, rz, vx, vy, vz, record, law):
+    """(Fx, Fy, Fz): force per stretched length of one obstacle on an axis point (global components)."""
+    gap, nx, ny, nz = gap_and_normal(rx, ry, rz, record, law[L_RADIUS])
+    delta = law[L_SMOOTHING]
+    x = -gap / delta
+    if x.real <= -X_CUT:
+        zero = 0.0 * (rx + vx)
+        return zero, zero, zero
+    phi, sigma = softplus_and_logistic(x)
+    elastic = law[L_STIFFNESS] * delta * phi
+    approach = nx * vx + ny * vy + nz * vz
+    pressure = elastic - law[L_DAMPING] * approach * sigma
+    wx, wy, wz = vx - approach * nx, vy - approach * ny, vz - approach * nz
+    slip = np.sqrt(wx * wx + wy * wy + wz * wz + law[L_EPS] * law[L_EPS])
+    drag = record[R_FRICTION] * elastic / slip
+    return pressure * nx - drag * wx, pressure * ny - drag * wy, pressure * nz - drag * wz
+
+
+@numba.njit(cache=True)
+def summed_force(r, v, records, candidates, law):
+    """Σ_j F_o,j over ``candidates`` (indices into ``records``) at one point; r, v length-3 (complex ok)."""
+    fx = fy = fz = 0.0 * (r[0] + v[0])
+    for j in candidates:
+        gx, gy, gz = contact_force(r[0], r[1], r[2], v[0], v[1], v[2], records[j], law)
+        fx += gx
+        fy += gy
+        fz += gz
+    return fx, fy, fz
+
+
+@numba.njit(cache=True)
+def force_and_slopes(r, v, records, candidates, law, force, d_force_dr, d_force_dv):
+    """F_o and its exact slopes ∂F/∂r, ∂F/∂v (3×3, by complex step) at one point; real r, v."""
+    f = summed_force(r, v, records, candidates, law)
+    force[0], force[1], force[2] = f[0], f[1], f[2]
+    h = 1e-30
+    rc = r.astype(np.complex128)
+    vc = v.astype(np.complex128)
+    for i in range(3):
+        rc[i] += 1j * h
+        f = summed_force(rc, vc, records, candidates, law)
+        rc[i] -= 1j * h
+        d_force_dr[0, i], d_force_dr[1, i], d_force_dr[2, i] = f[0].imag / h, f[1].imag / h, f[2].imag / h
+        vc[i] += 1j * h
+        f = summed_force(rc, vc, records, candidates, law)
+        vc[i] -= 1j * h
+        d_force_dv[0, i], d_force_dv[1, i], d_force_dv[2, i] = f[0].imag / h, f[1].imag / h, f[2].imag / h
+
+
+# -- the law over (node, obstacle) pairs, numpy ---------------------------------------------
+
+def _softplus(x):
+    x = np.clip(x, -X_CUT, None)
+    return np.where(x >= X_CUT, x, np.log1p(np.exp(np.minimum(x, X_CUT))))
+
+
+def _logistic(x):
+    return np.where(x <= -X_CUT, 0.0, np.where(x >= X_CUT, 1.0, 1.0 / (1.0 + np.exp(-np.clip(x, -X_CUT, X_CUT)))))
+
+
+def pair_gaps(records: np.ndarray, points: np.ndarray, rod_radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(g, ν) for each pair row: ``records`` (n, N_RECORD) and ``points`` (n, 3) side by side."""
+    peg = records[:, R_KIND] == PEG
+    offset = points - records[:, R_X:R_Z + 1]
+    horizontal = offset.copy()
+    horizontal[:, 2] = 0.0
+    rho = np.linalg.norm(horizontal, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        peg_normal = horizontal / rho[:, None]
+    wall_normal = records[:, R_NX:R_NZ + 1]
+    normal = np.where(peg[:, None], peg_normal, wall_normal)
+    distance = np.where(peg, rho - records[:, R_RADIUS], np.einsum("ij,ij->i", offset, wall_normal))
+    return distance - rod_radius, normal
+
+
+@dataclass
+class PairForces:
+    """Forces per stretched length of each (node, obstacle) pair, global components (n_pairs, 3)."""
+
+    nodes: np.ndarray
+    obstacles: np.ndarray
+    gap: np.ndarray
+    normal_force: np.ndarray     # p ν
+    friction: np.ndarray         # f
+    potential: np.ndarray        # U = k δ² Φ(-g/δ) per stretched length
+
+    @property
+    def total(self) -> np.ndarray:
+        return self.normal_force + self.friction
+
+
+def pair_forces(records: np.ndarray, r: np.ndarray, V: np.ndarray, nodes: np.ndarray, obstacles: np.ndarray,
+                law: np.ndarray) -> PairForces:
+    """The law (module docstring) for each pair ``(nodes[i], obstacles[i])``; r, V nodal (N, 3)."""
+    rec = records[obstacles]
+    gap, normal = pair_gaps(rec, r[nodes], law[L_RADIUS])
+    velocity = V[nodes]
+    delta = law[L_SMOOTHING]
+    x = -gap / delta
+    elastic = law[L_STIFFNESS] * delta * _softplus(x)
+    approach = np.einsum("ij,ij->i", normal, velocity)
+    pressure = elastic - law[L_DAMPING] * approach * _logistic(x)
+    slip_velocity = velocity - approach[:, None] * normal
+    slip = np.sqrt(np.einsum("ij,ij->i", slip_velocity, slip_velocity) + law[L_EPS] ** 2)
+    friction = -(rec[:, R_FRICTION] * elastic / slip)[:, None] * slip_velocity
+    inside = x > -X_CUT
+    potential = np.where(inside, law[L_STIFFNESS] * delta ** 2 * softplus_integral(np.maximum(x, -X_CUT)), 0.0)
+    return PairForces(nodes, obstacles, gap, np.where(inside[:, None], pressure[:, None] * normal, 0.0),
+                      np.where(inside[:, None], friction, 0.0), potential)
+
+
+def softplus_integral(x: np.ndarray) -> np.ndarray:
+    """Φ(x) = ∫_{-∞}^x ln(1 + e^u) du = -Li₂(-eˣ) (``scipy.special.spence(z) = Li₂(1 - z)``)."""
+    x = np.asarray(x, dtype=float)
+    small = x < X_CUT
+    value = np.empty_like(x)
+    value[small] = -spence(1.0 + np.exp(x[small]))
+    # beyond the clamp φ(u) = u: Φ(x) = Φ(X_CUT) + (x² - X_CUT²)/2
+    value[~small] = -spence(1.0 + math.exp(X_CUT)) + 0.5 * (x[~small] ** 2 - X_CUT ** 2)
+    return value
+
+
+# -- the spatial index -----------------------------------------------------------------------
+
+class ObstacleIndex:
+    """``cKDTree`` of the peg centres (x, y): the obstacles near given points, walls always included.
+
+    ``reach`` of a query is how far beyond the obstacle's surface a point may be and still be
+    returned (the tube's radius, the contact range and whatever the point may move).
+    """
+
+    def __init__(self, obstacle_set: ObstacleSet):
+        from scipy.spatial import cKDTree
+
+        self.set = obstacle_set
+        self.records = np.ascontiguousarray(obstacle_set.records)
+        self.n_pegs = obstacle_set.n_pegs
+        self.walls = np.arange(self.n_pegs, len(self.records))
+        self.tree = cKDTree(obstacle_set.centres) if self.n_pegs else None
+        self.max_radius = obstacle_set.max_peg_radius
+
+    def near(self, points: np.ndarray, reach) -> list[np.ndarray]:
+        """For each point (M, ≥2), the indices of the pegs whose surface is within ``reach`` (scalar or (M,)),
+        then every wall; pegs nearest first."""
+        points = np.atleast_2d(points)
+        reach = np.broadcast_to(np.asarray(reach, dtype=float), (points.shape[0],))
+        if self.tree is None:
+            return [self.walls.copy() for _ in range(points.shape[0])]
+        lists = self.tree.query_ball_point(points[:, :2], reach + self.max_radius, return_sorted=False)
+        found = []
+        for point, candidates, limit in zip(points, lists, reach):
+            candidates = np.asarray(candidates, dtype=np.int64)
+            if candidates.size:
+                distance = np.hypot(*(self.records[candidates, R_X:R_Y + 1] - point[:2]).T) - \
+                    self.records[candidates, R_RADIUS]
+                keep = distance <= limit
+                candidates = candidates[keep][np.argsort(distance[keep], kind="stable")]
+            found.append(np.concatenate([candidates, self.walls]))
+        return found
+
+    def candidates_csr(self, points: np.ndarray, reach) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`near` as CSR arrays ``(offsets (M+1,), indices)`` for the numba kernels."""
+        lists = self.near(points, reach)
+        offsets = np.zeros(len(lists) + 1, dtype=np.int64)
+        offsets[1:] = np.cumsum([len(c) for c in lists])
+        indices = np.concatenate(lists).astype(np.int64) if lists else np.zeros(0, dtype=np.int64)
+        return offsets, indices
+
+    def pairs(self, points: np.ndarray, reach) -> tuple[np.ndarray, np.ndarray]:
+        """(point index, obstacle index) of every candidate pair: :meth:`near` flattened."""
+        offsets, indices = self.candidates_csr(points, reach)
+        return np.repeat(np.arange(offsets.size - 1), np.diff(offsets)), indices
+
+
+def gaps_near(obstacle_set: ObstacleSet, points: np.ndarray, rod_radius: float, reach: float):
+    """(node, obstacle, gap) of every pair whose gap is below ``reach``."""
+    index = ObstacleIndex(obstacle_set)
+    nodes, obstacles = index.pairs(points, rod_radius + reach)
+    gaps, _ = pair_gaps(index.records[obstacles], _as3(points)[nodes], rod_radius)
+    keep = gaps < reach
+    return nodes[keep], obstacles[keep], gaps[keep]
+
+
+def _as3(points: np.ndarray) -> np.ndarray:
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    if points.shape[1] == 3:
+        return points
+    out = np.zeros((points.shape[0], 3))
+    out[:, :points.shape[1]] = points
+    return out
+
+
+def obstacle_force(index: ObstacleIndex, law: np.ndarray, r: np.ndarray, V: np.ndarray) -> PairForces:
+    """Every pair in contact range at nodal positions ``r`` and velocities ``V`` (N, 3): the sampled law."""
+    nodes, obstacles = index.pairs(r, law[L_RADIUS] + contact_range(law))
+    return pair_forces(index.records, _as3(r), _as3(V), nodes, obstacles, law)
+
+
+def nodal_force(pairs: PairForces, n_nodes: int) -> np.ndarray:
+    """Σ_j F_o,j per node (per stretched length), (N, 3)."""
+    force = np.zeros((n_nodes, 3))
+    np.add.at(force, pairs.nodes, pairs.total)
+    return force
+
+
+__all__ = ["ObstacleIndex", "PairForces", "contact_force", "force_and_slopes", "law_parameters", "pair_forces",
+           "obstacle_force", "nodal_force", "softplus_integral", "contact_range", "X_CUT", "N_RECORD", "WALL"]

@@ -1,0 +1,275 @@
+"""Rigid obstacles of a scene: pegs, peg lattices and walls, and their contact law (docs/obstacles.md).
+
+The ``[environment.obstacles]`` table (dimensionless units of MODEL.md §1: lengths in L,
+stiffness in m c²/L², damping in m c/L, speeds in c)::
+
+    [environment.obstacles]
+    stiffness = 1e5          # k: penalty force per length per unit penetration
+    damping = 0.0            # c_o: contact dashpot per length
+    smoothing = 1e-4         # δ: the penalty's smoothing length
+    friction = 0.3           # μ at the contact, unless an obstacle gives its own
+    contact_eps_v = 1e-3     # ε_o: regularisation speed of the contact friction
+    pegs = [{center = [0.5, 0.1], radius = 0.05}]
+    lattices = [{kind = "hex", spacing = 0.25, radius = 0.04, region = [[-2, -1], [3, 1]]}]
+    walls = [{point = [0, -0.3], normal = [0, 1]}]
+
+:func:`expand` turns the lattices into pegs (:class:`ObstacleSet`: one record per
+obstacle, with readable names). The model validators refuse overlapping obstacles
+(:func:`overlap_problems`); :func:`penetration_problems` refuses an initial state that
+penetrates an obstacle, naming the obstacle and the node. Both run before any solve.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal, Optional
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+# Record layout of one obstacle (a row of ObstacleSet.records): the numba kernels read it.
+R_KIND, R_X, R_Y, R_Z, R_NX, R_NY, R_NZ, R_RADIUS, R_FRICTION = range(9)
+N_RECORD = 9
+PEG, WALL = 0.0, 1.0
+MAX_PEGS = 1_000_000   # a lattice that would generate more is refused (memory, and surely a typo)
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, validate_assignment=True)
+
+
+def _finite_vector(value, name: str, sizes=(2,)) -> None:
+    if len(value) not in sizes or not all(math.isfinite(v) for v in value):
+        allowed = " or ".join(str(n) for n in sizes)
+        raise ValueError(f"{name} must have {allowed} finite components")
+
+
+class Peg(_Strict):
+    """A vertical cylinder (a disc in a planar scene) of centre [x, y] and radius R."""
+
+    center: list[float] = Field(description="centre [x, y], in L")
+    radius: float = Field(gt=0, le=1e3, description="peg radius, in L")
+    friction: Optional[float] = Field(None, ge=0, le=100.0, description="Coulomb coefficient μ at this peg "
+                                                                        "(default: obstacles.friction)")
+
+    @model_validator(mode="after")
+    def _check(self) -> "Peg":
+        _finite_vector(self.center, "center")
+        return self
+
+
+class Lattice(_Strict):
+    """Pegs on a square or hexagonal lattice filling the rectangle ``region``."""
+
+    kind: Literal["square", "hex"] = Field("square", description="square: o + a(i, j); hex: o + a(i + j/2, j√3/2)")
+    spacing: float = Field(gt=0, le=1e3, description="distance a between neighbouring centres, in L")
+    radius: float = Field(gt=0, le=1e3, description="peg radius, in L")
+    offset: list[float] = Field(default_factory=lambda: [0.0, 0.0], description="a lattice point o [x, y], in L")
+    region: list[list[float]] = Field(description="[[x0, y0], [x1, y1]]: the rectangle the centres fill, in L "
+                                                    "(y0 = y1: one row)")
+    friction: Optional[float] = Field(None, ge=0, le=100.0, description="Coulomb coefficient μ at these pegs "
+                                                                        "(default: obstacles.friction)")
+
+    @model_validator(mode="after")
+    def _check(self) -> "Lattice":
+        _finite_vector(self.offset, "offset")
+        if len(self.region) != 2:
+            raise ValueError("region must be [[x0, y0], [x1, y1]]")
+        for corner in self.region:
+            _finite_vector(corner, "region corner")
+        (x0, y0), (x1, y1) = self.region
+        if not (x1 >= x0 and y1 >= y0):
+            raise ValueError(f"region [[{x0}, {y0}], [{x1}, {y1}]] must have x1 >= x0 and y1 >= y0 "
+                             "(equal for a single row or column)")
+        if self.spacing <= 2.0 * self.radius:
+            raise ValueError(f"spacing = {self.spacing} must be > 2 radius = {2 * self.radius}: "
+                             "neighbouring pegs would overlap")
+        rows = (y1 - y0) / (self.spacing * (math.sqrt(3) / 2 if self.kind == "hex" else 1.0)) + 2
+        count = ((x1 - x0) / self.spacing + 2) * rows
+        if count > MAX_PEGS:
+            raise ValueError(f"the lattice would hold about {count:.3g} pegs (at most {MAX_PEGS}): "
+                             "a larger spacing or a smaller region")
+        return self
+
+    def centres(self) -> np.ndarray:
+        """Peg centres (n, 2) inside the region, in lattice order (row j, then i)."""
+        (x0, y0), (x1, y1) = self.region
+        ox, oy = self.offset
+        a = self.spacing
+        if self.kind == "square":
+            e1, e2 = np.array([a, 0.0]), np.array([0.0, a])
+        else:
+            e1, e2 = np.array([a, 0.0]), np.array([0.5 * a, 0.5 * math.sqrt(3) * a])
+        j_range = np.arange(math.floor((y0 - oy) / e2[1]) - 1, math.ceil((y1 - oy) / e2[1]) + 2)
+        centres = []
+        for j in j_range:
+            row_x = ox + j * e2[0]
+            i_range = np.arange(math.floor((x0 - row_x) / a) - 1, math.ceil((x1 - row_x) / a) + 2)
+            x = row_x + i_range * a
+            y = np.full_like(x, oy + j * e2[1])
+            inside = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+            centres.append(np.column_stack([x[inside], y[inside]]))
+        return np.concatenate(centres) if centres else np.zeros((0, 2))
+
+
+class Wall(_Strict):
+    """A half-space: the solid lies behind the plane through ``point`` with unit ``normal`` (towards the free side)."""
+
+    point: list[float] = Field(description="a point of the wall's face [x, y] or [x, y, z], in L")
+    normal: list[float] = Field(description="normal [nx, ny] or [nx, ny, nz] pointing into the free side "
+                                            "(normalised on loading)")
+    friction: Optional[float] = Field(None, ge=0, le=100.0, description="Coulomb coefficient μ at this wall "
+                                                                        "(default: obstacles.friction)")
+
+    @model_validator(mode="after")
+    def _check(self) -> "Wall":
+        _finite_vector(self.point, "point", (2, 3))
+        _finite_vector(self.normal, "normal", (2, 3))
+        if math.sqrt(sum(v * v for v in self.normal)) == 0.0:
+            raise ValueError("normal must not be the zero vector")
+        return self
+
+    def unit_normal(self) -> np.ndarray:
+        normal = np.zeros(3)
+        normal[:len(self.normal)] = self.normal
+        return normal / np.linalg.norm(normal)
+
+    def point3(self) -> np.ndarray:
+        point = np.zeros(3)
+        point[:len(self.point)] = self.point
+        return point
+
+
+class Obstacles(_Strict):
+    """Rigid obstacles and the smooth penalty contact with the rod's tube (docs/obstacles.md §2–§3)."""
+
+    stiffness: float = Field(1e5, gt=0, le=1e12, description="contact stiffness k~ = k L²/(m c²): force per "
+                                                             "length per unit penetration")
+    damping: float = Field(0.0, ge=0, le=1e9, description="contact damping c~ = c_o L/(m c): dashpot force per "
+                                                          "length per unit approach speed")
+    smoothing: float = Field(1e-4, gt=0, le=0.1, description="smoothing length δ of the penalty, in L")
+    friction: float = Field(0.0, ge=0, le=100.0, description="Coulomb coefficient μ at the contacts (obstacles "
+                                                             "may give their own)")
+    contact_eps_v: float = Field(1e-3, gt=0, le=10.0, description="regularisation speed ε_o of the contact "
+                                                                  "friction, in c")
+    slots: int = Field(4, ge=1, le=64, description="FEM: obstacle slots per cell (the nearest candidates)")
+    pegs: list[Peg] = Field(default_factory=list, description="single pegs")
+    lattices: list[Lattice] = Field(default_factory=list, description="peg lattices")
+    walls: list[Wall] = Field(default_factory=list, description="walls (half-spaces)")
+
+    @model_validator(mode="after")
+    def _check(self) -> "Obstacles":
+        if not (self.pegs or self.lattices or self.walls):
+            raise ValueError("give at least one of pegs, lattices, walls (or leave the obstacles table out)")
+        problems = overlap_problems(expand(self))
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+
+@dataclass
+class ObstacleSet:
+    """Every obstacle of a scene as records (``records[j]``: kind, point, normal, radius, μ) and names.
+
+    Pegs come first (``records[:n_pegs]``, their centres in ``centres``), then walls.
+    """
+
+    records: np.ndarray          # (n, N_RECORD)
+    names: list[str]
+    n_pegs: int
+
+    @property
+    def centres(self) -> np.ndarray:
+        return self.records[:self.n_pegs, R_X:R_Y + 1]
+
+    @property
+    def walls(self) -> np.ndarray:
+        return self.records[self.n_pegs:]
+
+    @property
+    def max_peg_radius(self) -> float:
+        return float(self.records[:self.n_pegs, R_RADIUS].max()) if self.n_pegs else 0.0
+
+    def name(self, index: int) -> str:
+        return self.names[index]
+
+
+def expand(obstacles: Obstacles) -> ObstacleSet:
+    """The :class:`ObstacleSet` of a scene's obstacles: lattices expanded into pegs."""
+    default = obstacles.friction
+    rows, names = [], []
+
+    def peg_rows(centres, radius, friction):
+        block = np.zeros((len(centres), N_RECORD))
+        block[:, R_KIND] = PEG
+        block[:, R_X:R_Y + 1] = centres
+        block[:, R_NZ] = 1.0
+        block[:, R_RADIUS] = radius
+        block[:, R_FRICTION] = default if friction is None else friction
+        return block
+
+    for index, peg in enumerate(obstacles.pegs):
+        rows.append(peg_rows(np.asarray([peg.center]), peg.radius, peg.friction))
+        names.append(f"pegs[{index}] at [{peg.center[0]:g}, {peg.center[1]:g}]")
+    for index, lattice in enumerate(obstacles.lattices):
+        centres = lattice.centres()
+        rows.append(peg_rows(centres, lattice.radius, lattice.friction))
+        names += [f"lattices[{index}] peg at [{x:.6g}, {y:.6g}]" for x, y in centres]
+    n_pegs = sum(len(block) for block in rows)
+    for index, wall in enumerate(obstacles.walls):
+        block = np.zeros((1, N_RECORD))
+        block[0, R_KIND] = WALL
+        block[0, R_X:R_Z + 1] = wall.point3()
+        block[0, R_NX:R_NZ + 1] = wall.unit_normal()
+        block[0, R_FRICTION] = default if wall.friction is None else wall.friction
+        rows.append(block)
+        names.append(f"walls[{index}] through [{', '.join(f'{v:g}' for v in wall.point)}]")
+    records = np.concatenate(rows) if rows else np.zeros((0, N_RECORD))
+    return ObstacleSet(records, names, n_pegs)
+
+
+def overlap_problems(obstacle_set: ObstacleSet) -> list[str]:
+    """Pegs whose discs overlap each other, or that reach behind a wall (at most 5 reported)."""
+    from scipy.spatial import cKDTree
+
+    problems = []
+    pegs = obstacle_set.records[:obstacle_set.n_pegs]
+    if len(pegs) > 1:
+        tree = cKDTree(pegs[:, R_X:R_Y + 1])
+        largest = pegs[:, R_RADIUS].max()
+        for i, j in sorted(tree.query_pairs(2.0 * largest)):
+            distance = float(np.hypot(*(pegs[i, R_X:R_Y + 1] - pegs[j, R_X:R_Y + 1])))
+            if distance < pegs[i, R_RADIUS] + pegs[j, R_RADIUS]:
+                problems.append(f"obstacles {obstacle_set.name(i)} and {obstacle_set.name(j)} overlap "
+                                f"(centres {distance:.4g} apart, radii {pegs[i, R_RADIUS]:g} + "
+                                f"{pegs[j, R_RADIUS]:g}): pegs must be disjoint")
+                if len(problems) >= 5:
+                    return problems
+    for w, wall in enumerate(obstacle_set.walls):
+        wall_index = obstacle_set.n_pegs + w
+        normal = wall[R_NX:R_NZ + 1]
+        horizontal = math.hypot(normal[0], normal[1])
+        if horizontal == 0.0:
+            continue     # a floor or ceiling: pegs are vertical, they stand on it
+        # distance of the peg's axis from the wall plane, measured in the horizontal plane
+        reach = ((pegs[:, R_X] - wall[R_X]) * normal[0] + (pegs[:, R_Y] - wall[R_Y]) * normal[1]) / horizontal
+        for i in np.flatnonzero(reach < pegs[:, R_RADIUS])[:5]:
+            problems.append(f"obstacles {obstacle_set.name(i)} and {obstacle_set.name(wall_index)} overlap "
+                            f"(the peg reaches {pegs[i, R_RADIUS] - reach[i]:.4g} behind the wall)")
+    return problems
+
+
+def penetration_problems(obstacle_set: ObstacleSet, positions: np.ndarray, s: np.ndarray, rod_radius: float,
+                         limit: int = 5) -> list[str]:
+    """Nodes of the initial state whose tube penetrates an obstacle (gap < 0), obstacle and node named."""
+    from fem_rod.physics.obstacles import gaps_near
+
+    problems = []
+    nodes, obstacles, gaps = gaps_near(obstacle_set, positions, rod_radius, 0.0)
+    order = np.argsort(gaps)
+    for pair in order[gaps[order] < 0.0][:limit]:
+        node, obstacle = int(nodes[pair]), int(obstacles[pair])
+        problems.append(f"the initial state penetrates obstacle {obstacle_set.name(obstacle)} at node {node} "
+                        f"(s = {s[node]:.4g}): gap {gaps[pair]:.3g} L with body.radius = {rod_radius:g}; the "
+                        f"initial state may not penetrate an obstacle (move the obstacle or the body)")
+    return problems

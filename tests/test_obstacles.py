@@ -1,0 +1,268 @@
+"""Rigid obstacles (docs/obstacles.md): the scene model and lattices, the contact law (numba and
+numpy versions against each other, against its potential and against finite differences), the
+cKDTree index against brute force, and the checks before the solve (overlap, initial penetration)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from fem_rod.physics import obstacles as law_module
+from fem_rod.physics.obstacles import (X_CUT, ObstacleIndex, contact_force, contact_range, force_and_slopes,
+                                       law_parameters, nodal_force, obstacle_force, pair_forces,
+                                       softplus_integral)
+from fem_rod.scene.obstacles import (PEG, R_FRICTION, R_KIND, R_RADIUS, WALL, Lattice, Obstacles, expand,
+                                     penetration_problems)
+
+ROD_RADIUS = 0.02
+
+
+def _obstacles(**fields):
+    base = dict(stiffness=1e4, damping=3.0, smoothing=1e-3, friction=0.4, contact_eps_v=1e-2)
+    base.update(fields)
+    return Obstacles.model_validate(base)
+
+
+def _scene_set():
+    return _obstacles(pegs=[{"center": [0.5, 0.1], "radius": 0.05, "friction": 0.7}],
+                      walls=[{"point": [0.0, -0.3], "normal": [0.0, 2.0]}])
+
+
+# -- scene model and lattices ----------------------------------------------------------------
+
+def test_square_lattice_fills_its_region_with_the_right_count():
+    lattice = Lattice(kind="square", spacing=0.25, radius=0.05, region=[[-1.0, -0.5], [1.0, 0.5]])
+    centres = lattice.centres()
+    assert len(centres) == 9 * 5
+    assert np.all((centres >= [-1.0, -0.5]) & (centres <= [1.0, 0.5]))
+    assert np.allclose(np.sort(np.unique(centres[:, 0])), np.linspace(-1.0, 1.0, 9))
+
+
+def test_hex_lattice_gives_every_inner_peg_six_neighbours_at_the_spacing():
+    from scipy.spatial import cKDTree
+
+    a = 0.3
+    lattice = Lattice(kind="hex", spacing=a, radius=0.05, offset=[0.1, 0.05], region=[[-2.0, -2.0], [2.0, 2.0]])
+    centres = lattice.centres()
+    tree = cKDTree(centres)
+    inner = np.all(np.abs(centres) < 1.0, axis=1)
+    distances, _ = tree.query(centres[inner], k=8)
+    assert np.allclose(distances[:, 1:7], a, rtol=1e-12)
+    assert np.all(distances[:, 7] > 1.7 * a)          # the next shell is at √3 a
+    # the offset is a lattice point, and rows are √3/2 a apart
+    assert np.min(np.hypot(*(centres - [0.1, 0.05]).T)) < 1e-12
+    assert np.allclose(np.diff(np.unique(np.round(centres[:, 1], 12))), math.sqrt(3) / 2 * a)
+
+
+def test_expand_orders_pegs_then_walls_with_their_own_friction():
+    obstacle_set = expand(_obstacles(pegs=[{"center": [0.5, 0.1], "radius": 0.05, "friction": 0.7}],
+                                     lattices=[{"spacing": 0.5, "radius": 0.1, "region": [[2.0, 0.0], [3.0, 0.0]]}],
+                                     walls=[{"point": [0.0, -0.3], "normal": [0.0, 2.0]}]))
+    assert obstacle_set.n_pegs == 4 and len(obstacle_set.records) == 5
+    assert list(obstacle_set.records[:, R_KIND]) == [PEG] * 4 + [WALL]
+    assert list(obstacle_set.records[:, R_FRICTION]) == [0.7, 0.4, 0.4, 0.4, 0.4]
+    assert list(obstacle_set.records[1:4, R_RADIUS]) == [0.1] * 3
+    assert np.allclose(obstacle_set.walls[0, 4:7], [0.0, 1.0, 0.0])          # normalised
+    assert obstacle_set.names[2] == "lattices[0] peg at [2.5, 0]"
+    assert obstacle_set.names[4] == "walls[0] through [0, -0.3]"
+
+
+@pytest.mark.parametrize("fields, message", [
+    (dict(pegs=[{"center": [0.0, 0.0], "radius": 0.1}, {"center": [0.15, 0.0], "radius": 0.1}]),
+     "pegs[0] at [0, 0] and pegs[1] at [0.15, 0] overlap"),
+    (dict(lattices=[{"spacing": 0.2, "radius": 0.1, "region": [[0, 0], [1, 1]]}]), "spacing = 0.2 must be > 2 radius"),
+    (dict(pegs=[{"center": [0.0, 0.05], "radius": 0.1}], walls=[{"point": [0, 0], "normal": [0, 1]}]),
+     "pegs[0] at [0, 0.05] and walls[0] through [0, 0] overlap"),
+    (dict(pegs=[{"center": [0.0, 0.0], "radius": -0.1}]), "radius"),
+    (dict(pegs=[{"center": [0.0, float("nan")], "radius": 0.1}]), "center"),
+    (dict(walls=[{"point": [0, 0], "normal": [0, 0]}]), "normal must not be the zero vector"),
+    (dict(lattices=[{"spacing": 1e-3, "radius": 1e-4, "region": [[0, 0], [10, 10]]}]), "at most 1000000"),
+    (dict(), "give at least one of pegs, lattices, walls"),
+    (dict(pegs=[{"center": [0, 0], "radius": 0.1}], stiffness=-1.0), "stiffness"),
+])
+def test_bad_obstacles_are_refused_naming_the_field(fields, message):
+    with pytest.raises(ValidationError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        _obstacles(**fields)
+
+
+def test_initial_penetration_names_the_obstacle_and_the_node():
+    obstacle_set = expand(_scene_set())
+    s = np.linspace(0.0, 1.0, 11)
+    straight = np.column_stack([s, np.zeros_like(s), np.zeros_like(s)])
+    problems = penetration_problems(obstacle_set, straight, s, ROD_RADIUS)
+    # the axis y = 0 passes 0.1 - 0.05 - 0.02 = 0.03 clear of the peg and 0.3 - 0.02 above the wall
+    assert problems == []
+    problems = penetration_problems(obstacle_set, straight + [0.0, 0.04, 0.0], s, ROD_RADIUS)
+    assert len(problems) == 1
+    assert "obstacle pegs[0] at [0.5, 0.1] at node 5 (s = 0.5): gap -0.01 L" in problems[0]
+    problems = penetration_problems(obstacle_set, straight - [0.0, 0.29, 0.0], s, ROD_RADIUS)
+    assert len(problems) == 5 and all("walls[0] through [0, -0.3]" in p for p in problems)
+
+
+# -- the contact law ----------------------------------------------------------------------------
+
+def _law():
+    return law_parameters(_obstacles(pegs=[{"center": [0, 0], "radius": 0.1}]), ROD_RADIUS)
+
+
+def _random_pairs(obstacle_set, count=200, seed=1):
+    """Axis points near the obstacles of :func:`_scene_set` (both sides of contact), random velocities."""
+    rng = np.random.default_rng(seed)
+    law = _law()
+    points, velocities, obstacles = [], [], []
+    for _ in range(count):
+        j = int(rng.integers(len(obstacle_set.records)))
+        gap = rng.uniform(-5, 45) * law[2]
+        if j == 0:
+            angle = rng.uniform(0, 2 * np.pi)
+            rho = 0.05 + ROD_RADIUS + gap
+            point = [0.5 + rho * math.cos(angle), 0.1 + rho * math.sin(angle), rng.uniform(-1, 1)]
+        else:
+            point = [rng.uniform(-1, 1), -0.3 + ROD_RADIUS + gap, rng.uniform(-1, 1)]
+        points.append(point)
+        velocities.append(rng.normal(size=3) * 0.1)
+        obstacles.append(j)
+    return np.array(points), np.array(velocities), np.array(obstacles)
+
+
+def test_numba_and_numpy_laws_agree_pointwise():
+    obstacle_set = expand(_scene_set())
+    law = _law()
+    r, V, obstacles = _random_pairs(obstacle_set)
+    pairs = pair_forces(obstacle_set.records, r, V, np.arange(len(r)), obstacles, law)
+    for i in range(len(r)):
+        expected = contact_force(*r[i], *V[i], obstacle_set.records[obstacles[i]], law)
+        assert np.allclose(pairs.total[i], expected, rtol=1e-12, atol=1e-14 * law[0] * law[2])
+    assert np.count_nonzero(pairs.gap < 0) > 10 and np.count_nonzero(np.abs(pairs.total).sum(1) == 0) > 5
+
+
+def test_normal_force_is_minus_the_gradient_of_the_potential():
+    obstacle_set = expand(_scene_set())
+    law = _law()
+    r, _, obstacles = _random_pairs(obstacle_set, count=60, seed=2)
+    still = np.zeros_like(r)
+    pairs = pair_forces(obstacle_set.records, r, still, np.arange(len(r)), obstacles, law)
+    h = 1e-7
+    for axis in range(3):
+        step = np.zeros(3)
+        step[axis] = h
+        up = pair_forces(obstacle_set.records, r + step, still, np.arange(len(r)), obstacles, law).potential
+        down = pair_forces(obstacle_set.records, r - step, still, np.arange(len(r)), obstacles, law).potential
+        assert np.allclose(-(up - down) / (2 * h), pairs.normal_force[:, axis], rtol=1e-5,
+                           atol=1e-7 * law[0] * law[2])
+    assert np.all(pairs.friction == 0.0)      # at rest: no slip, no friction
+
+
+def test_penalty_limits_spring_for_deep_contact_and_zero_beyond_the_range():
+    law = _law()
+    k, delta = law[0], law[2]
+    wall = expand(_obstacles(walls=[{"point": [0, 0], "normal": [0, 1]}])).records[0]
+    for depth in (0.05 * X_CUT * delta, 2.0 * X_CUT * delta):
+        _, fy, _ = contact_force(0.0, ROD_RADIUS - depth, 0.0, 0.0, 0.0, 0.0, wall, law)
+        if depth > X_CUT * delta:
+            assert fy == k * depth                      # beyond the clamp: exactly the linear spring
+        else:
+            assert fy == pytest.approx(k * delta * math.log1p(math.exp(depth / delta)), rel=1e-14)
+    at_touch = contact_force(0.0, ROD_RADIUS, 0.0, 0.0, 0.0, 0.0, wall, law)[1]
+    assert at_touch == pytest.approx(k * delta * math.log(2.0), rel=1e-14)
+    assert contact_force(0.0, ROD_RADIUS + 1.0001 * contact_range(law), 0.0, 0.0, -5.0, 0.0, wall, law) == (0, 0, 0)
+
+
+def test_dashpot_and_friction_signs_and_magnitudes():
+    law = _law()
+    k, c, delta, eps = law[0], law[1], law[2], law[3]
+    wall = expand(_obstacles(walls=[{"point": [0, 0], "normal": [0, 1]}], friction=0.5)).records[0]
+    y = ROD_RADIUS - 3 * delta
+    elastic = k * delta * math.log1p(math.exp(3.0))
+    sigma = 1.0 / (1.0 + math.exp(-3.0))
+    fx, fy, fz = contact_force(0.0, y, 0.0, 0.2, -0.1, 0.0, wall, law)   # sliding +x, approaching
+    assert fy == pytest.approx(elastic + c * 0.1 * sigma, rel=1e-13)
+    assert fx == pytest.approx(-0.5 * elastic * 0.2 / math.hypot(0.2, eps), rel=1e-13)
+    assert fz == 0.0
+    # friction never exceeds μ times the elastic load, and opposes the slip
+    _, _, fz = contact_force(0.0, y, 0.0, 0.0, 0.0, -3.0, wall, law)
+    assert 0 < fz < 0.5 * elastic
+
+
+def test_complex_step_slopes_match_finite_differences():
+    obstacle_set = expand(_scene_set())
+    law = _law()
+    r, V, obstacles = _random_pairs(obstacle_set, count=40, seed=3)
+    force, dr, dv = np.zeros(3), np.zeros((3, 3)), np.zeros((3, 3))
+    h = 1e-8
+    checked = 0
+    for i in range(len(r)):
+        candidates = np.array([obstacles[i]], dtype=np.int64)
+        force_and_slopes(r[i], V[i], obstacle_set.records, candidates, law, force, dr, dv)
+        assert np.allclose(force, contact_force(*r[i], *V[i], obstacle_set.records[obstacles[i]], law), rtol=1e-13)
+        if not np.any(force):
+            continue
+        checked += 1
+        for axis in range(3):
+            step = np.zeros(3)
+            step[axis] = h
+            f_up = np.array(contact_force(*(r[i] + step), *V[i], obstacle_set.records[obstacles[i]], law))
+            f_dn = np.array(contact_force(*(r[i] - step), *V[i], obstacle_set.records[obstacles[i]], law))
+            scale = np.abs(dr).max() + 1.0
+            assert np.allclose((f_up - f_dn) / (2 * h), dr[:, axis], rtol=1e-4, atol=1e-6 * scale)
+            f_up = np.array(contact_force(*r[i], *(V[i] + step), obstacle_set.records[obstacles[i]], law))
+            f_dn = np.array(contact_force(*r[i], *(V[i] - step), obstacle_set.records[obstacles[i]], law))
+            scale = np.abs(dv).max() + 1.0
+            assert np.allclose((f_up - f_dn) / (2 * h), dv[:, axis], rtol=1e-4, atol=1e-6 * scale)
+    assert checked > 20
+
+
+def test_softplus_integral_is_the_antiderivative():
+    x = np.linspace(-30.0, 60.0, 9001)
+    from scipy.integrate import cumulative_trapezoid
+
+    phi = np.where(x >= X_CUT, x, np.log1p(np.exp(np.minimum(x, X_CUT))))
+    integral = softplus_integral(x[0]) + cumulative_trapezoid(phi, x, initial=0.0)
+    assert np.allclose(softplus_integral(x), integral, rtol=1e-5, atol=1e-12)
+    assert softplus_integral(np.array([0.0]))[0] == pytest.approx(math.pi ** 2 / 12, rel=1e-14)
+
+
+# -- the spatial index --------------------------------------------------------------------------
+
+def test_index_finds_exactly_the_pegs_brute_force_finds_nearest_first():
+    obstacles = _obstacles(lattices=[{"kind": "hex", "spacing": 0.2, "radius": 0.03, "region": [[-3, -3], [3, 3]]}],
+                           walls=[{"point": [0, -5], "normal": [0, 1]}])
+    obstacle_set = expand(obstacles)
+    index = ObstacleIndex(obstacle_set)
+    rng = np.random.default_rng(4)
+    points = rng.uniform(-2.5, 2.5, size=(50, 2))
+    reach = 0.07
+    found = index.near(points, reach)
+    centres, radii = obstacle_set.centres, obstacle_set.records[:obstacle_set.n_pegs, R_RADIUS]
+    for point, candidates in zip(points, found):
+        surface = np.hypot(*(centres - point).T) - radii
+        assert set(candidates[:-1]) == set(np.flatnonzero(surface <= reach))
+        assert candidates[-1] == obstacle_set.n_pegs           # the wall, always a candidate
+        assert np.all(np.diff(surface[candidates[:-1]]) >= 0)
+    offsets, indices = index.candidates_csr(points, reach)
+    assert offsets[-1] == len(indices) == sum(len(c) for c in found)
+
+
+def test_sampled_force_ignores_far_pegs_and_sums_per_node():
+    """The sampled force of a lattice equals the brute-force sum over every peg (far ones give exactly 0)."""
+    obstacle_set = expand(_obstacles(lattices=[{"spacing": 0.3, "radius": 0.05, "region": [[-2, -2], [2, 2]]}]))
+    law = _law()
+    index = ObstacleIndex(obstacle_set)
+    s = np.linspace(0.0, 1.0, 41)
+    # a wavy axis that cuts the peg surfaces at a few nodes
+    r = np.column_stack([s - 0.4, 0.075 + 0.001 * np.sin(7 * s), np.zeros_like(s)])
+    V = np.column_stack([np.full_like(s, 0.3), 0.1 * np.cos(3 * s), np.zeros_like(s)])
+    pairs = obstacle_force(index, law, r, V)
+    every = np.repeat(np.arange(len(s)), len(obstacle_set.records))
+    each = np.tile(np.arange(len(obstacle_set.records)), len(s))
+    brute = pair_forces(obstacle_set.records, r, V, every, each, law)
+    assert np.allclose(nodal_force(pairs, len(s)), nodal_force(brute, len(s)), rtol=0, atol=0)
+    assert 0 < len(pairs.nodes) < 0.05 * len(every)
+    assert np.count_nonzero(np.abs(nodal_force(pairs, len(s))).sum(1)) > 3
+
+
+def test_module_exports_resolve():
+    for name in law_module.__all__:
+        assert hasattr(law_module, name)
