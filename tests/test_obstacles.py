@@ -266,3 +266,86 @@ def test_sampled_force_ignores_far_pegs_and_sums_per_node():
 def test_module_exports_resolve():
     for name in law_module.__all__:
         assert hasattr(law_module, name)
+
+
+# -- the kernel the box rows call, the candidate columns and the contact observables ----------
+
+def test_obstacle_loads_reads_the_candidate_columns_and_scales_by_the_stretch():
+    from fem_rod.physics.obstacles import obstacle_loads, packed_data
+
+    obstacle_set = expand(_scene_set())
+    law = _law()
+    data = packed_data(law, obstacle_set.records)
+    r, V, obstacles = _random_pairs(obstacle_set, count=30, seed=5)
+    for i in range(len(r)):
+        cell = np.array([7.0, 7.0, 7.0, float(obstacles[i]), 1.0 - obstacles[i], -1.0, 0.0])
+        out = np.zeros(6)
+        obstacle_loads(r[i], V[i], 1.25, data, cell, 3, 4, out)
+        expected = sum(np.array(contact_force(*r[i], *V[i], obstacle_set.records[j], law)) for j in (0, 1))
+        assert np.allclose(out[:3], 1.25 * expected, rtol=1e-13, atol=1e-300)
+        assert np.all(out[3:] == 0.0)
+    # complex step through the kernel (how the box rows differentiate it)
+    cell = np.array([0.0, 1.0, -1.0])
+    point = np.array([0.5 + 0.05 + ROD_RADIUS - 2e-3, 0.1, 0.0], dtype=np.complex128)
+    velocity = np.array([0.1, 0.2, 0.0], dtype=np.complex128)
+    point[0] += 1e-30j
+    out = np.zeros(3, dtype=np.complex128)
+    obstacle_loads(point, velocity, 1.0, data, cell.astype(np.complex128), 0, 3, out)
+    h = 1e-8
+    up, down = np.zeros(3), np.zeros(3)
+    obstacle_loads(point.real + [h, 0, 0], velocity.real, 1.0, data, cell, 0, 3, up)
+    obstacle_loads(point.real - [h, 0, 0], velocity.real, 1.0, data, cell, 0, 3, down)
+    assert np.allclose(out.imag / 1e-30, (up - down) / (2 * h), rtol=1e-5)
+
+
+def _lattice_scene(**obstacle_fields):
+    from types import SimpleNamespace
+
+    obstacles = _obstacles(lattices=[{"spacing": 0.3, "radius": 0.05, "region": [[-2, -1], [2, 2]]}],
+                           walls=[{"point": [0, -1.5], "normal": [0, 1]}], **obstacle_fields)
+    return SimpleNamespace(environment=SimpleNamespace(obstacles=obstacles), body=SimpleNamespace(radius=ROD_RADIUS))
+
+
+def test_box_candidate_columns_cover_the_contacts_and_missed_catches_a_jump():
+    from fem_rod.solvers.box.obstacles import BoxObstacles
+
+    box = BoxObstacles(_lattice_scene())
+    s = np.linspace(0.0, 1.0, 51)
+    chain = np.column_stack([s - 0.4, np.full_like(s, 0.3 - 0.05 - ROD_RADIUS - 1e-3), np.zeros_like(s)])
+    columns = box.columns(chain, margin=0.0)
+    assert columns.shape[0] == 50 and box.width >= 2
+    n_pegs = box.set.n_pegs
+    for row in columns:
+        listed = row[row >= 0].astype(int)
+        assert listed[-1] == n_pegs                     # the wall ends every list
+        assert len(listed) == np.count_nonzero(row >= 0) and np.all(row[len(listed):] == -1)
+    assert box.missed(chain) is None
+    far = chain + [0.0, 0.3, 0.0]                      # onto the next row of pegs, 0.3 away: beyond the margin
+    message = box.missed(far)
+    assert message is not None and "lattices[0] peg at" in message
+
+
+def test_contact_observables_integrate_the_force_per_obstacle():
+    from fem_rod.observables.obstacles import obstacle_contacts
+    from fem_rod.trajectory import Trajectory
+
+    scene = _lattice_scene(friction=0.0, damping=0.0)
+    law = _law()
+    k = law[0]
+    s = np.linspace(0.0, 1.0, 101)
+    depth = 0.01                                       # ≫ δ: the spring k depth
+    y = -1.5 + ROD_RADIUS - depth                      # the whole body pressed into the wall, in the 2nd sample
+    r = np.zeros((3, 101, 3))
+    r[:, :, 0] = s - 0.4 + 0.15
+    r[0, :, 1], r[1, :, 1], r[2, :, 1] = -1.2, y, -1.2
+    trajectory = Trajectory(s, np.array([0.0, 1.0, 2.0]), {"r": r, "V": np.zeros_like(r), "eps": np.zeros((3, 101))})
+    result = obstacle_contacts(scene, trajectory)
+    assert result["touched"] == 1 and result["count"] == len(expand(scene.environment.obstacles).records)
+    contact = result["contacts"][0]
+    assert contact["obstacle"] == "walls[0] through [0, -1.5]"
+    spring = k * 1e-3 * np.log1p(np.exp(depth / 1e-3))
+    assert contact["peak_force"] == pytest.approx(spring * 1.0, rel=1e-12)
+    assert contact["mean_force"] == pytest.approx(spring * 1.0 / 2.0, rel=1e-12)   # trapezoid weights 0.5, 1, 0.5 over 2
+    assert contact["time_in_contact"] == pytest.approx(1.0)
+    assert result["fraction_in_contact"] == pytest.approx(0.5)
+    assert contact["peak_friction_force"] == 0.0

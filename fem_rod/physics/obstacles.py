@@ -125,6 +125,29 @@ def force_and_slopes(r, v, records, candidates, law, force, d_force_dr, d_force_
         d_force_dv[0, i], d_force_dv[1, i], d_force_dv[2, i] = f[0].imag / h, f[1].imag / h, f[2].imag / h
 
 
+@numba.njit(cache=True)
+def obstacle_loads(r, v, e, data, cell, first_column, n_slots, out):
+    """Add ``e Σ_j F_o,j`` (force per unstretched length) to ``out[0:3]`` at one point (complex-step safe).
+
+    ``data`` is :func:`packed_data` (the law, then the records); the candidates are the obstacle
+    indices in ``cell[first_column : first_column + n_slots]``, a negative index ends the list."""
+    law = data[:N_LAW]
+    for slot in range(n_slots):
+        j = int(cell[first_column + slot].real)
+        if j < 0:
+            break
+        start = N_LAW + j * N_RECORD
+        fx, fy, fz = contact_force(r[0], r[1], r[2], v[0], v[1], v[2], data[start:start + N_RECORD], law)
+        out[0] += e * fx
+        out[1] += e * fy
+        out[2] += e * fz
+
+
+def packed_data(law: np.ndarray, records: np.ndarray) -> np.ndarray:
+    """One flat array: the law vector (``N_LAW``), then every record (``N_RECORD`` each), for the kernels."""
+    return np.concatenate([np.asarray(law, dtype=float), np.ascontiguousarray(records, dtype=float).ravel()])
+
+
 # -- the law over (node, obstacle) pairs, numpy ---------------------------------------------
 
 def _softplus(x):
@@ -281,5 +304,5 @@ def nodal_force(pairs: PairForces, n_nodes: int) -> np.ndarray:
     return force
 
 
-__all__ = ["ObstacleIndex", "PairForces", "contact_force", "force_and_slopes", "law_parameters", "pair_forces",
+__all__ = ["ObstacleIndex", "obstacle_loads", "packed_data", "PairForces", "contact_force", "force_and_slopes", "law_parameters", "pair_forces",
            "obstacle_force", "nodal_force", "softplus_integral", "contact_range", "X_CUT", "N_RECORD", "WALL"]

@@ -255,7 +255,7 @@ def overlap_problems(obstacle_set: ObstacleSet) -> list[str]:
         reach = ((pegs[:, R_X] - wall[R_X]) * normal[0] + (pegs[:, R_Y] - wall[R_Y]) * normal[1]) / horizontal
         for i in np.flatnonzero(reach < pegs[:, R_RADIUS])[:5]:
             problems.append(f"obstacles {obstacle_set.name(i)} and {obstacle_set.name(wall_index)} overlap "
-                            f"(the peg reaches {pegs[i, R_RADIUS] - reach[i]:.4g} behind the wall)")
+                            f"(the peg's surface reaches {pegs[i, R_RADIUS] - reach[i]:.4g} L behind the wall)")
     return problems
 
 
@@ -272,4 +272,25 @@ def penetration_problems(obstacle_set: ObstacleSet, positions: np.ndarray, s: np
         problems.append(f"the initial state penetrates obstacle {obstacle_set.name(obstacle)} at node {node} "
                         f"(s = {s[node]:.4g}): gap {gaps[pair]:.3g} L with body.radius = {rod_radius:g}; the "
                         f"initial state may not penetrate an obstacle (move the obstacle or the body)")
+    return problems
+
+
+def obstacle_problems(scene) -> list[str]:
+    """Checks before the solve of a scene with obstacles: initial penetration (node and obstacle named),
+    and walls of a planar scene that are not vertical. Empty without obstacles."""
+    environment = getattr(scene, "environment", None)
+    obstacles = getattr(environment, "obstacles", None) if environment is not None else None
+    if obstacles is None:
+        return []
+    from fem_rod.initial import initial_positions
+
+    problems = []
+    if scene.dim == 2:
+        for index, wall in enumerate(obstacles.walls):
+            if len(wall.normal) == 3 and wall.normal[2] != 0.0:
+                problems.append(f"environment.obstacles.walls[{index}].normal: a planar scene (dim = 2) needs "
+                                f"a wall normal in the x–y plane (nz = 0), got {wall.normal}")
+    s = np.linspace(0.0, 1.0, scene.numerics.N)
+    problems += [f"environment.obstacles: {p}" for p in
+                 penetration_problems(expand(obstacles), initial_positions(scene, s), s, scene.body.radius)]
     return problems

@@ -1,0 +1,88 @@
+"""Contact observables of the obstacles (docs/obstacles.md §8), from a recorded trajectory.
+
+For each recorded sample the contact law is evaluated at the nodes (the numpy version,
+:func:`fem_rod.physics.obstacles.obstacle_force`, only the obstacles in contact range), and
+the force of obstacle ``j`` on the body is integrated along it with the trapezoidal rule:
+``F_j = ∫ e F_o,j ds`` (per unstretched length times ``ds``). An obstacle is *in contact* at
+a sample when some node's tube penetrates it (``g < 0``). Over the recorded samples:
+
+* ``fraction_in_contact``: the share of sampling time with any obstacle in contact;
+* per touched obstacle (the ``limit`` most loaded, by peak force): its name, the time in
+  contact, the mean (over the run) and peak magnitudes of ``F_j``, of its normal part and of
+  its friction part.
+
+Time weights are the trapezoidal weights of the sample times, so unevenly spaced samples
+(adaptive steps) count by the time they stand for.
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from fem_rod.physics.obstacles import ObstacleIndex, law_parameters, obstacle_force
+from fem_rod.scene.obstacles import expand
+from fem_rod.solvers.box.obstacles import scene_obstacles
+
+
+def _trapezoid_weights(x: np.ndarray) -> np.ndarray:
+    weights = np.zeros_like(x, dtype=float)
+    if x.size > 1:
+        steps = np.diff(x)
+        weights[:-1] += 0.5 * steps
+        weights[1:] += 0.5 * steps
+    return weights
+
+
+def obstacle_contacts(scene, trajectory, limit: int = 20) -> Optional[dict]:
+    """The ``obstacles`` object of the run JSON (module docstring), or None without obstacles."""
+    obstacles = scene_obstacles(scene)
+    if obstacles is None:
+        return None
+    obstacle_set = expand(obstacles)
+    index = ObstacleIndex(obstacle_set)
+    law = law_parameters(obstacles, scene.body.radius)
+    n_obstacles = len(obstacle_set.records)
+    s_weights = _trapezoid_weights(np.asarray(trajectory.s, dtype=float))
+    t = np.asarray(trajectory.t, dtype=float)
+    t_weights = _trapezoid_weights(t)
+    duration = float(t[-1] - t[0]) if t.size > 1 else 0.0
+    r, V, eps = trajectory["r"], trajectory["V"], trajectory["eps"]
+    total = np.zeros((t.size, n_obstacles))
+    normal = np.zeros((t.size, n_obstacles))
+    friction = np.zeros((t.size, n_obstacles))
+    touching = np.zeros((t.size, n_obstacles), dtype=bool)
+    for i in range(t.size):
+        pairs = obstacle_force(index, law, r[i], V[i])
+        if pairs.nodes.size == 0:
+            continue
+        weight = (s_weights * (1.0 + eps[i]))[pairs.nodes][:, None]
+        for name, parts, out in (("total", pairs.total, total), ("normal", pairs.normal_force, normal),
+                                 ("friction", pairs.friction, friction)):
+            vectors = np.zeros((n_obstacles, 3))
+            np.add.at(vectors, pairs.obstacles, weight * parts)
+            out[i] = np.linalg.norm(vectors, axis=1)
+        touching[i, np.unique(pairs.obstacles[pairs.gap < 0.0])] = True
+    any_contact = touching.any(axis=1)
+    touched = np.flatnonzero(touching.any(axis=0))
+    order = touched[np.argsort(-total[:, touched].max(axis=0), kind="stable")][:limit]
+
+    def mean(values: np.ndarray) -> float:
+        return float(values @ t_weights / duration) if duration > 0 else float(values.mean())
+
+    return {
+        "count": n_obstacles,
+        "touched": int(touched.size),
+        "fraction_in_contact": mean(any_contact.astype(float)),
+        "contacts": [{
+            "obstacle": obstacle_set.name(int(j)),
+            "index": int(j),
+            "time_in_contact": float(touching[:, j].astype(float) @ t_weights),
+            "mean_force": mean(total[:, j]),
+            "peak_force": float(total[:, j].max()),
+            "mean_normal_force": mean(normal[:, j]),
+            "peak_normal_force": float(normal[:, j].max()),
+            "mean_friction_force": mean(friction[:, j]),
+            "peak_friction_force": float(friction[:, j].max()),
+        } for j in order],
+    }

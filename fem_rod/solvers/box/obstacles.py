@@ -1,0 +1,74 @@
+"""The obstacles' candidate lists of the box cells, refreshed before each step (docs/obstacles.md §5–§6).
+
+Before a step, each cell gets the obstacles that can come into contact range within it:
+the pegs whose surface is within ``a + g_cut + h/2 + margin`` of the cell's midpoint (from
+the last accepted state; ``h`` the cell's length, ``margin`` what a node may move in the step),
+nearest first, and every wall. They are obstacle indices in extra columns of the cell data
+(a negative index ends a list), read by :func:`fem_rod.physics.obstacles.obstacle_loads` in
+the environment's law. After the step :meth:`BoxObstacles.missed` says whether a cell came into
+contact range of an obstacle that was not among its candidates (the step is then refused and
+taken again, shorter, with a fresh list).
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from fem_rod.physics.obstacles import (ObstacleIndex, contact_range, law_parameters, packed_data, pair_gaps)
+from fem_rod.scene.obstacles import expand
+
+MARGIN_FLOOR = 0.02     # in L: the least margin, whatever the speeds
+
+
+def scene_obstacles(scene):
+    """The scene's :class:`~fem_rod.scene.obstacles.Obstacles`, or None."""
+    environment = getattr(scene, "environment", None)
+    return getattr(environment, "obstacles", None) if environment is not None else None
+
+
+class BoxObstacles:
+    """Index, law and per-step candidate columns of one box solver's obstacles (``on`` False without)."""
+
+    def __init__(self, scene):
+        obstacles = scene_obstacles(scene)
+        self.on = obstacles is not None
+        if not self.on:
+            return
+        self.set = expand(obstacles)
+        self.index = ObstacleIndex(self.set)
+        self.law = law_parameters(obstacles, scene.body.radius)
+        self.data = packed_data(self.law, self.set.records)
+        self.rod_radius = scene.body.radius
+        self.g_cut = contact_range(self.law)
+        self._candidates: Optional[list[set]] = None
+        self.width = 1
+
+    def columns(self, chain: np.ndarray, margin: float) -> np.ndarray:
+        """Candidate columns (n_cells, width) for the cells of the node chain (N, 3): obstacle indices, -1 after."""
+        mid = 0.5 * (chain[1:] + chain[:-1])
+        half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
+        reach = self.rod_radius + self.g_cut + half + max(margin, MARGIN_FLOOR)
+        lists = self.index.near(mid, reach)
+        self._candidates = [set(c.tolist()) for c in lists]
+        self.width = max(1, max(len(c) for c in lists))
+        out = np.full((len(lists), self.width), -1.0)
+        for k, candidates in enumerate(lists):
+            out[k, :len(candidates)] = candidates
+        return out
+
+    def missed(self, chain: np.ndarray) -> Optional[str]:
+        """After a step: the first cell in contact range of an obstacle not among its candidates (a message), else None."""
+        if self._candidates is None:
+            return None
+        mid = 0.5 * (chain[1:] + chain[:-1])
+        half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
+        lists = self.index.near(mid, self.rod_radius + self.g_cut + half)
+        for k, near in enumerate(lists):
+            for j in near:
+                if int(j) in self._candidates[k]:
+                    continue
+                gap, _ = pair_gaps(self.set.records[[j]], mid[[k]], self.rod_radius)
+                if gap[0] < self.g_cut + half[k]:
+                    return f"cell {k} reached obstacle {self.set.name(int(j))} that was not among its candidates"
+        return None
