@@ -349,3 +349,25 @@ def test_contact_observables_integrate_the_force_per_obstacle():
     assert contact["time_in_contact"] == pytest.approx(1.0)
     assert result["fraction_in_contact"] == pytest.approx(0.5)
     assert contact["peak_friction_force"] == 0.0
+
+
+def test_obstacle_mesh_draws_only_the_pegs_near_the_path_and_the_walls(tmp_path):
+    from fem_rod.trajectory import Trajectory
+    from fem_rod.viz.obstacles import obstacle_mesh, write_obstacles
+
+    scene = _lattice_scene()
+    mesh = obstacle_mesh(scene, np.array([[-0.5, -0.5], [0.5, 0.5]]), height=0.1)
+    drawn = set(np.unique(mesh.cell_data["obstacle"]).tolist())
+    obstacle_set = expand(scene.environment.obstacles)
+    near = {j for j, (x, y) in enumerate(obstacle_set.centres) if abs(x) <= 0.55 and abs(y) <= 0.55}
+    assert drawn == near | {obstacle_set.n_pegs}
+    wall = mesh.extract_cells(np.flatnonzero(mesh.cell_data["kind"] == 1))
+    assert np.allclose(wall.points[:, 1], -1.5) and np.ptp(wall.points[:, 2]) == pytest.approx(0.1)
+    peg = mesh.extract_cells(np.flatnonzero(mesh.cell_data["obstacle"] == min(near)))
+    centre = obstacle_set.centres[min(near)]
+    assert np.allclose(np.hypot(*(peg.points[:, :2] - centre).T).max(), 0.05, rtol=1e-6)
+    s = np.linspace(0, 1, 5)
+    r = np.zeros((1, 5, 3))
+    r[0, :, 0] = s
+    path = write_obstacles(tmp_path, scene, Trajectory(s, np.zeros(1), {"r": r}))
+    assert path.exists() and path.name == "obstacles.vtp"
