@@ -371,3 +371,11 @@ def test_obstacle_mesh_draws_only_the_pegs_near_the_path_and_the_walls(tmp_path)
     r[0, :, 0] = s
     path = write_obstacles(tmp_path, scene, Trajectory(s, np.zeros(1), {"r": r}))
     assert path.exists() and path.name == "obstacles.vtp"
+
+
+def test_cell_offset_scales_with_the_spacing():
+    for a in (0.15, 0.3):
+        lattice = Lattice(kind="hex", spacing=a, radius=0.04, cell_offset=[0.0, 0.5], region=[[-1, -1], [1, 1]])
+        rows = np.unique(np.round(lattice.centres()[:, 1], 12))
+        assert np.min(np.abs(rows)) == pytest.approx(math.sqrt(3) / 4 * a, rel=1e-12)
+

@@ -49,6 +49,9 @@ GROUP_ALIASES: dict[str, tuple[str, ...]] = {
     "periods": ("run", "periods"),
     "protocol": ("run", "protocol"),
     "dim": ("dim",),
+    # obstacles (docs/obstacles.md): every peg lattice's spacing and radius ("*": each item of the list)
+    "peg_spacing": ("environment", "obstacles", "lattices", "*", "spacing"),
+    "peg_radius": ("environment", "obstacles", "lattices", "*", "radius"),
 }
 # SI file keys that hold a dimensionless field under another name (two overrides of one quantity clash).
 SI_KEY_OF_GROUP = {("ground", "mu_n"): ("ground", "kappa2"), ("ground", "mu_t"): ("ground", "kappa1"),
@@ -199,8 +202,17 @@ def _split_overrides(overrides: Iterable[str], units: str = "dimensionless"):
 
 def _set_nested(target: dict, keys: tuple[str, ...], value: Any, create_sections: bool = True) -> None:
     node = target
-    for key in keys[:-1]:
+    for depth, key in enumerate(keys[:-1]):
+        if key == "*":   # every item of a list (the group aliases of obstacle lattices)
+            if not isinstance(node, list) or not node:
+                raise SceneError([f"cannot set {'.'.join(keys)}: the scene has no {'.'.join(keys[:depth])}"], "--set")
+            for item in node:
+                _set_nested(item, keys[depth + 1:], value, create_sections)
+            return
         child = node.get(key)
+        if isinstance(child, list) and keys[depth + 1] == "*":
+            node = child
+            continue
         if child is None and value is UNSET:
             return   # removing a key of a section that is not there: nothing to do
         if child is None and create_sections:

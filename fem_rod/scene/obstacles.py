@@ -61,10 +61,15 @@ class Peg(_Strict):
 class Lattice(_Strict):
     """Pegs on a square or hexagonal lattice filling the rectangle ``region``."""
 
-    kind: Literal["square", "hex"] = Field("square", description="square: o + a(i, j); hex: o + a(i + j/2, j√3/2)")
+    kind: Literal["square", "hex"] = Field("square", description="square: o + a(i, j); hex: o + a(i + j/2, j√3/2) "
+                                                               "(e1, e2 the two lattice vectors)")
     spacing: float = Field(gt=0, le=1e3, description="distance a between neighbouring centres, in L")
     radius: float = Field(gt=0, le=1e3, description="peg radius, in L")
     offset: list[float] = Field(default_factory=lambda: [0.0, 0.0], description="a lattice point o [x, y], in L")
+    cell_offset: list[float] = Field(default_factory=lambda: [0.0, 0.0],
+                                     description="[u, v]: shifts the lattice by u e1 + v e2 (in lattice vectors, "
+                                                 "so the shift scales with the spacing; [0, 0.5] puts the x axis "
+                                                 "midway between two rows)")
     region: list[list[float]] = Field(description="[[x0, y0], [x1, y1]]: the rectangle the centres fill, in L "
                                                     "(y0 = y1: one row)")
     friction: Optional[float] = Field(None, ge=0, le=100.0, description="Coulomb coefficient μ at these pegs "
@@ -73,6 +78,7 @@ class Lattice(_Strict):
     @model_validator(mode="after")
     def _check(self) -> "Lattice":
         _finite_vector(self.offset, "offset")
+        _finite_vector(self.cell_offset, "cell_offset")
         if len(self.region) != 2:
             raise ValueError("region must be [[x0, y0], [x1, y1]]")
         for corner in self.region:
@@ -100,6 +106,8 @@ class Lattice(_Strict):
             e1, e2 = np.array([a, 0.0]), np.array([0.0, a])
         else:
             e1, e2 = np.array([a, 0.0]), np.array([0.5 * a, 0.5 * math.sqrt(3) * a])
+        ox += self.cell_offset[0] * e1[0] + self.cell_offset[1] * e2[0]
+        oy += self.cell_offset[0] * e1[1] + self.cell_offset[1] * e2[1]
         j_range = np.arange(math.floor((y0 - oy) / e2[1]) - 1, math.ceil((y1 - oy) / e2[1]) + 2)
         centres = []
         for j in j_range:
