@@ -29,13 +29,17 @@ import numpy as np
 
 from fem_rod.physics import fields as F
 from fem_rod.physics.friction import forward_backward_switch
+from fem_rod.physics.obstacles import obstacle_loads
 
 # Layout of the parameter vector.
 (EP_ON, EP_GROUND, EP_DIM, EP_KAPPA2, EP_KF, EP_KB, EP_EPSV, EP_GRAVITY, EP_SLOPE_SIN, EP_SLOPE_COS,
  EP_UP_X, EP_UP_Y, EP_CONTACT, EP_STIFFNESS, EP_DAMPING, EP_SMOOTHING, EP_SUPPORT, EP_ROLL_RADIUS,
  EP_STATIC_RATIO, EP_STRIBECK, EP_MEDIUM, EP_C_T, EP_C_N, EP_FIELD_HEIGHT, EP_FIELD_KAPPA2, EP_FIELD_KF,
  EP_FIELD_KB) = range(27)
-N_ENV_PARAMS = 32     # a few free slots for terms to come (obstacles)
+# obstacles (docs/obstacles.md): offset of their packed data in the field programs (-1: none), and the
+# number of candidate columns of the cell data (set per step by the box; 0: no obstacle term)
+EP_OBSTACLES, EP_OBSTACLE_SLOTS = 27, 28
+N_ENV_PARAMS = 32     # a few free slots for terms to come
 # Per-cell data a box solver hands its rows (from column CELL_FREE on: free for terms to come).
 CELL_R_HISTORY = 0    # 3 columns: the BDF history part of the cell's position
 CELL_FREE = 3
@@ -166,6 +170,8 @@ def environment_loads(r, v, omega, tau, e, par, fields, cell, out):
         ground_loads(r, v, omega, tau, e, par, fields, out)
     if par[EP_MEDIUM] > 0.0:
         medium_loads(v, tau, par, out)
+    if par[EP_OBSTACLE_SLOTS] > 0.0:   # the obstacles among the cell's candidates (docs/obstacles.md §6)
+        obstacle_loads(r, v, e, fields[int(par[EP_OBSTACLES]):], cell, CELL_FREE, int(par[EP_OBSTACLE_SLOTS]), out)
 
 
 @numba.njit(cache=True)
@@ -303,7 +309,7 @@ def environment_parameters(scene) -> tuple[np.ndarray, np.ndarray]:
     par[EP_STATIC_RATIO] = 1.0
     par[EP_SLOPE_COS] = 1.0
     par[EP_EPSV] = 1.0
-    for slot in (EP_FIELD_HEIGHT, EP_FIELD_KAPPA2, EP_FIELD_KF, EP_FIELD_KB):
+    for slot in (EP_FIELD_HEIGHT, EP_FIELD_KAPPA2, EP_FIELD_KF, EP_FIELD_KB, EP_OBSTACLES):
         par[slot] = NO_FIELD
     env = scene.environment
     if env is None:
@@ -340,6 +346,12 @@ def environment_parameters(scene) -> tuple[np.ndarray, np.ndarray]:
                        ("kappa1_backward", EP_FIELD_KB)):
         if name in offsets:
             par[slot] = offsets[name]
+    if env.obstacles is not None:   # their law and records after the fields (docs/obstacles.md §6)
+        from fem_rod.physics.obstacles import law_parameters, obstacle_index, packed_data
+
+        par[EP_OBSTACLES] = float(len(program))
+        program = np.concatenate([program, packed_data(law_parameters(env.obstacles, scene.body.radius),
+                                                       obstacle_index(env.obstacles).records)])
     return par, program
 
 

@@ -30,7 +30,7 @@ import numpy as np
 from scipy.special import spence
 
 from fem_rod.scene.obstacles import (N_RECORD, PEG, R_FRICTION, R_KIND, R_NX, R_NY, R_NZ, R_RADIUS, R_X, R_Y,
-                                     R_Z, WALL, ObstacleSet, Obstacles)
+                                     R_Z, WALL, ObstacleSet, Obstacles, expand)
 
 X_CUT = 40.0
 L_STIFFNESS, L_DAMPING, L_SMOOTHING, L_EPS, L_RADIUS = range(5)
@@ -273,6 +273,28 @@ class ObstacleIndex:
         return np.repeat(np.arange(offsets.size - 1), np.diff(offsets)), indices
 
 
+_CACHE: dict[int, tuple] = {}
+
+
+def obstacle_index(obstacles: Obstacles) -> ObstacleIndex:
+    """The :class:`ObstacleIndex` of a scene's obstacles, built once per obstacles object (lattices of 10⁴
+    pegs are expanded and indexed once per run, not per sample)."""
+    entry = _CACHE.get(id(obstacles))
+    if entry is None or entry[0] is not obstacles:
+        if len(_CACHE) > 16:
+            _CACHE.clear()
+        entry = _CACHE[id(obstacles)] = (obstacles, ObstacleIndex(expand(obstacles)))
+    return entry[1]
+
+
+def sampled_force(obstacles: Obstacles, rod_radius: float, r: np.ndarray, V: np.ndarray, stretch: np.ndarray):
+    """e Σ_j F_o,j per unstretched length at the nodes (N, 3): the obstacles' part of the sampled force ``F``."""
+    index = obstacle_index(obstacles)
+    r3, V3 = _as3(r), _as3(V)
+    pairs = obstacle_force(index, law_parameters(obstacles, rod_radius), r3, V3)
+    return np.asarray(stretch)[:, None] * nodal_force(pairs, r3.shape[0])
+
+
 def gaps_near(obstacle_set: ObstacleSet, points: np.ndarray, rod_radius: float, reach: float):
     """(node, obstacle, gap) of every pair whose gap is below ``reach``."""
     index = ObstacleIndex(obstacle_set)
@@ -305,4 +327,4 @@ def nodal_force(pairs: PairForces, n_nodes: int) -> np.ndarray:
 
 
 __all__ = ["ObstacleIndex", "obstacle_loads", "packed_data", "PairForces", "contact_force", "force_and_slopes", "law_parameters", "pair_forces",
-           "obstacle_force", "nodal_force", "softplus_integral", "contact_range", "X_CUT", "N_RECORD", "WALL"]
+           "obstacle_force", "nodal_force", "obstacle_index", "sampled_force", "softplus_integral", "contact_range", "X_CUT", "N_RECORD", "WALL"]

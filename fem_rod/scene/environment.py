@@ -28,6 +28,8 @@ from typing import Literal, Optional
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from fem_rod.scene.obstacles import Obstacles
+
 # docs/environment.md §3.3: the Stribeck speed must exceed this many ε_v, so that the
 # regularised curve reaches (within 6 %) the static coefficient.
 MIN_STRIBECK_OVER_EPS = 3.0
@@ -321,6 +323,7 @@ class Environment(StrictModel):
     friction_map: Optional[FrictionMap] = None
     static_friction: Optional[StaticFriction] = None
     medium: Optional[Medium] = None
+    obstacles: Optional[Obstacles] = None     # pegs, lattices, walls (docs/obstacles.md)
 
     @model_validator(mode="after")
     def _check(self) -> "Environment":
@@ -394,6 +397,10 @@ def environment_problems(scene) -> list[str]:
         problems.append(f"environment: numerics.fem_elements = {scene.numerics.fem_elements!r}: the FEM's "
                         f"environment terms need 'P1-DG0' (the vertex rule)")
     problems += _coverage_problems(scene)
+    if env.obstacles is not None:
+        from fem_rod.scene.obstacles import obstacle_problems
+
+        problems += obstacle_problems(scene)
     return problems
 
 

@@ -23,6 +23,7 @@ import numpy as np
 from fem_rod.physics.actuation import muscle_loads, muscle_power
 from fem_rod.physics.environment import environment_loads_at_nodes, environment_parameters, gravity_vector
 from fem_rod.physics.friction import friction_forces, in_plane_normal
+from fem_rod.physics.obstacles import sampled_force
 from fem_rod.scene.model import Scene
 from fem_rod.solvers.base import Sample
 
@@ -66,6 +67,9 @@ def environment_force(primal: PrimalFields, scene: Scene, static: bool = False) 
     velocity = np.zeros_like(primal.V) if static else primal.V
     force, _ = environment_loads_at_nodes(primal.r, velocity, primal.omega, primal.frames[:, 0], 1.0 + primal.eps,
                                           par, fields)
+    if scene.environment.obstacles is not None:   # with the obstacles' contact forces (docs/obstacles.md §4)
+        force = force + sampled_force(scene.environment.obstacles, scene.body.radius, primal.r, velocity,
+                                      1.0 + primal.eps)
     return force - gravity_vector(scene)
 
 

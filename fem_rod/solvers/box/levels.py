@@ -13,8 +13,10 @@ import numpy as np
 
 from fem_rod.initial import end_positions
 from fem_rod.physics import ends as end_conditions
+from fem_rod.physics.environment import EP_OBSTACLE_SLOTS
 from fem_rod.solvers.base import require_features
 from fem_rod.solvers.box.environment import BoxEnvironment
+from fem_rod.solvers.box.obstacles import BoxObstacles
 from fem_rod.solvers.state import pack_levels, unpack_levels
 from fem_rod.time_schemes import get_scheme
 
@@ -44,6 +46,7 @@ class BoxLevels:
                                             end_conditions.ends_of(scene))
         self._par = self._parameters(scene)
         self._environment = BoxEnvironment(scene, n - 1)
+        self._obstacles = BoxObstacles(scene)
         self._dt_previous: float | None = None
         self.time = 0.0
         self.newton_iterations = 0
@@ -79,7 +82,22 @@ class BoxLevels:
         if not environment.on:
             return ()
         chains = [self._chain(current)] + ([self._chain(previous)] if previous is not None else [])
-        return environment.par, environment.fields, environment.cell_data(chains, coefficients, dt)
+        cells = environment.cell_data(chains, coefficients, dt)
+        if not self._obstacles.on:
+            return environment.par, environment.fields, cells
+        # candidate obstacles of each cell (docs/obstacles.md §5): twice what a node moved in the last step
+        moved = np.max(np.linalg.norm(chains[0] - chains[1], axis=1)) * dt / (current.t - previous.t) \
+            if previous is not None else 0.05
+        columns = self._obstacles.columns(chains[0], 2.0 * moved)
+        par = environment.par.copy()
+        par[EP_OBSTACLE_SLOTS] = columns.shape[1]
+        return par, environment.fields, np.hstack([cells, columns])
+
+    def _obstacles_missed(self, level) -> str:
+        """After a converged step: why it must be refused (a cell reached an obstacle it did not list), or ""."""
+        if not self._obstacles.on:
+            return ""
+        return self._obstacles.missed(self._chain(level)) or ""
 
     def _model_parameters(self, scene, par: np.ndarray) -> None:
         """Parameters only one model has (none by default)."""

@@ -15,10 +15,10 @@ from typing import Optional
 
 import numpy as np
 
-from fem_rod.physics.obstacles import (ObstacleIndex, contact_range, law_parameters, packed_data, pair_gaps)
-from fem_rod.scene.obstacles import expand
+from fem_rod.physics.obstacles import contact_range, law_parameters, obstacle_index, pair_gaps
 
 MARGIN_FLOOR = 0.02     # in L: the least margin, whatever the speeds
+MISSED_OBSTACLE = "an obstacle came into contact range that the step's candidate lists did not hold"
 
 
 def scene_obstacles(scene):
@@ -35,10 +35,9 @@ class BoxObstacles:
         self.on = obstacles is not None
         if not self.on:
             return
-        self.set = expand(obstacles)
-        self.index = ObstacleIndex(self.set)
+        self.index = obstacle_index(obstacles)
+        self.set = self.index.set
         self.law = law_parameters(obstacles, scene.body.radius)
-        self.data = packed_data(self.law, self.set.records)
         self.rod_radius = scene.body.radius
         self.g_cut = contact_range(self.law)
         self._candidates: Optional[list[set]] = None

@@ -26,6 +26,7 @@ from fem_rod.physics.actuation import muscle_loads
 from fem_rod.physics.material import moment_component, strain_from_tension
 from fem_rod.scene.model import Scene
 from fem_rod.solvers.base import Sample, StepReport
+from fem_rod.solvers.box.obstacles import MISSED_OBSTACLE
 from fem_rod.solvers.box import planar_equations as eq
 from fem_rod.solvers.box.levels import BoxLevels
 from fem_rod.solvers.box.planar_equations import CURV, T_NOR, T_TAN, THETA, V_NOR, V_TAN
@@ -164,6 +165,8 @@ class PlanarBoxSolver(BoxLevels):
         eps_rate = c0 * eps + strain_history
         level = Level(t_new, y_new, eps, y_rate, eps_rate, current.r_tail)
         level.r_tail = self._tail_position(level, dt, a0, r_history)
+        if self._obstacles_missed(level):   # refused: taken again, shorter, with fresh candidate lists
+            return StepReport(False, report.iterations, MISSED_OBSTACLE)
         self._levels = [level, current]
         self._dt_previous = dt
         self.time = t_new

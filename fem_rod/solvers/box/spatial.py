@@ -29,6 +29,7 @@ from fem_rod.physics.material import moment_component, strain_from_tension
 from fem_rod.physics.rotations import C_matrices, quat_about_z
 from fem_rod.scene.model import Scene
 from fem_rod.solvers.base import Sample, StepReport
+from fem_rod.solvers.box.obstacles import MISSED_OBSTACLE
 from fem_rod.solvers.box import spatial_equations as eq
 from fem_rod.solvers.box.levels import BoxLevels
 from fem_rod.solvers.newton import step_report
@@ -189,6 +190,8 @@ class SpatialBoxSolver(BoxLevels):
         omega = eq.nodal_angular_velocities(y_new, beta_past, omega_coef)
         level = Level(t_new, y_new, eps, y_rate, eps_rate, omega, current.r_tail)
         level.r_tail = self._tail_position(level, dt, a0, r_history)
+        if self._obstacles_missed(level):   # refused: taken again, shorter, with fresh candidate lists
+            return StepReport(False, report.iterations, MISSED_OBSTACLE)
         self._levels = [level, current]
         self._dt_previous = dt
         self.time = t_new
