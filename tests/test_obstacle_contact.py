@@ -54,7 +54,7 @@ def test_damped_wall_impact_restitution_matches_the_spring_dashpot(damping):
     expected = math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta ** 2))
     e, _, result = _wall_impact(damping, 5e-4, 1e-4)
     assert e == pytest.approx(expected, rel=0.01)      # measured: 0.04 % at ζ = 0.1, 0.25 % at ζ = 0.3
-    contacts = obstacle_contacts(result.scene, result.trajectory)
+    contacts = obstacle_contacts(result.scene, result.trajectory, at_cells=True)
     assert contacts["count"] == 1 and contacts["touched"] == 1
     contact = contacts["contacts"][0]
     assert contact["obstacle"] == "walls[0] through [0, -0.1]"
@@ -89,3 +89,64 @@ def test_planar_wall_must_be_vertical():
     with pytest.raises(SceneError, match=r"walls\[0\].normal: a planar scene"):
         make_scene(body={"radius": 0.02},
                    environment={"obstacles": {"walls": [{"point": [0, 0, -1], "normal": [0, 0, 1]}]}})
+
+
+def _capstan_scene(wrap: float, friction: float = 0.3, speed: float = 0.03):
+    """A nearly flexible rod (EI~ 1e-5) lying on a peg as a circular arc (its natural shape, so bending
+    stores nothing on the arc) that wraps ``wrap + 1.2`` rad; the head is pulled with a dead force
+    T2 = 1 along the direction at angle ``wrap`` from the tail's tangent, so that 1.2 rad peel off as a
+    straight head leg, and the tail is drawn backwards along its tangent at ``speed``: the rod slides
+    over the peg with the wrap angle ``wrap`` between its legs. A normal drag (C_n = 10, C_t ≈ 0) damps
+    the legs' swing without loading them along their axis."""
+    radius = 1.0 / (wrap + 1.2)                      # the arc's radius: the peg's, plus the tube and a gap
+    tube, gap = 0.01, 2e-4
+    return make_scene(
+        body={"EI": 1e-5, "EA": 1e3, "alpha": 0.0, "alpha_axial": 0.05, "radius": tube,
+              "natural_curvature": [0.0, 0.0, 1.0 / radius]},
+        environment={"medium": {"C_t": 1e-6, "C_n": 10.0},
+                     "obstacles": {"stiffness": 1e5, "damping": 30.0, "smoothing": 1e-4, "friction": friction,
+                                   "contact_eps_v": 1e-3,
+                                   "pegs": [{"center": [0.0, radius], "radius": radius - tube - gap}]}},
+        initial={"shape": "natural"},
+        ends={"tail": {"kind": "prescribed", "velocity": [-speed, 0.0, 0.0], "hold_orientation": False},
+              "head": {"kind": "free", "force": [math.cos(wrap), math.sin(wrap), 0.0]}},
+        numerics={"N": 60, "dt": 0.02, "scheme": "bdf2"},
+        run={"periods": 5.0, "measure_periods": 1})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("wrap", [0.5 * math.pi, math.pi, 1.5 * math.pi])
+def test_capstan_tension_ratio_is_exp_mu_theta(wrap):
+    """Euler–Eytelwein: sliding over the peg, the drawn tail carries T1 = T2 exp(μθ) (within 1 %; measured
+    -0.04 %, -0.09 %, -0.02 % at θ = π/2, π, 3π/2 after 5 time units, N = 60, Δt = 0.02)."""
+    mu = 0.3
+    result = simulate(_capstan_scene(wrap, mu), "box")
+    assert result.completed, result.message
+    trajectory = result.trajectory
+    tension = np.linalg.norm(trajectory["T"][:, [0, -1]], axis=2)
+    late = trajectory.t >= 4.0
+    ratio = tension[late, 0] / tension[late, 1]
+    assert np.allclose(tension[late, 1], 1.0, rtol=1e-6)        # the head's dead load
+    assert np.ptp(ratio) < 2e-3 * ratio.mean()                   # steady sliding
+    assert ratio.mean() == pytest.approx(math.exp(mu * wrap), rel=0.01)
+    # the legs: the tail's tangent is along x, the head's at the wrap angle
+    tangents = trajectory["tangent"][-1, [0, -1]]
+    angles = np.arctan2(tangents[:, 1], tangents[:, 0])
+    assert abs(angles[0]) < 0.01 and abs(math.remainder(angles[1] - wrap, 2 * math.pi)) < 0.05
+    contacts = obstacle_contacts(result.scene, trajectory, at_cells=True)
+    assert contacts["touched"] == 1 and contacts["fraction_in_contact"] == pytest.approx(1.0, abs=0.01)
+    # the peg holds the rod against its two leg pulls, T1 along -x and T2 along the head leg
+    expected = math.hypot(math.cos(wrap) - ratio[-1], math.sin(wrap))
+    assert contacts["contacts"][0]["peak_force"] > 0.97 * expected
+    # the sampled force F holds the contact (and the legs' drag): ∫ F ds balances the end loads
+    load = np.trapz(trajectory["F"][-1], trajectory.s, axis=0)
+    assert load[:2] == pytest.approx([ratio[-1] - math.cos(wrap), -math.sin(wrap)], abs=0.01 * expected)
+
+
+def test_frictionless_peg_transmits_the_tension():
+    """μ = 0: the same set-up carries T1 = T2 (within 0.3 %)."""
+    result = simulate(_capstan_scene(math.pi, friction=0.0).model_copy(
+        update={"run": make_scene(run={"periods": 3.0}).run}), "box")
+    assert result.completed, result.message
+    tension = np.linalg.norm(result.trajectory["T"][-1, [0, -1]], axis=1)
+    assert tension[0] / tension[1] == pytest.approx(1.0, abs=3e-3)

@@ -1,10 +1,12 @@
 """Contact observables of the obstacles (docs/obstacles.md §8), from a recorded trajectory.
 
-For each recorded sample the contact law is evaluated at the nodes (the numpy version,
-:func:`fem_rod.physics.obstacles.obstacle_force`, only the obstacles in contact range), and
+For each recorded sample the contact law is evaluated where the solver takes it (the box at the
+cell means, the FEM at the nodes; the numpy version :func:`fem_rod.physics.obstacles.obstacle_force`,
+only the obstacles in contact range), and
 the force of obstacle ``j`` on the body is integrated along it with the trapezoidal rule:
 ``F_j = ∫ e F_o,j ds`` (per unstretched length times ``ds``). An obstacle is *in contact* at
-a sample when some node's tube penetrates it (``g < 0``). Over the recorded samples:
+a sample when some node's tube is within ``TOUCH δ`` of it (``g < 2δ``: the smooth penalty carries
+the load at gaps of a few δ, so a loaded contact need not penetrate). Over the recorded samples:
 
 * ``fraction_in_contact``: the share of sampling time with any obstacle in contact;
 * per touched obstacle (the ``limit`` most loaded, by peak force): its name, the time in
@@ -20,9 +22,11 @@ from typing import Optional
 
 import numpy as np
 
-from fem_rod.physics.obstacles import ObstacleIndex, law_parameters, obstacle_force
-from fem_rod.scene.obstacles import expand
+from fem_rod.physics.obstacles import L_SMOOTHING, cell_means, law_parameters, obstacle_force, obstacle_index
 from fem_rod.solvers.box.obstacles import scene_obstacles
+
+
+TOUCH = 2.0
 
 
 def _trapezoid_weights(x: np.ndarray) -> np.ndarray:
@@ -34,13 +38,16 @@ def _trapezoid_weights(x: np.ndarray) -> np.ndarray:
     return weights
 
 
-def obstacle_contacts(scene, trajectory, limit: int = 20) -> Optional[dict]:
-    """The ``obstacles`` object of the run JSON (module docstring), or None without obstacles."""
+def obstacle_contacts(scene, trajectory, at_cells: bool = False, limit: int = 20) -> Optional[dict]:
+    """The ``obstacles`` object of the run JSON (module docstring), or None without obstacles.
+
+    ``at_cells``: evaluate the law at the cell means (the box's rows), weights Δs (1 + ε̄) a cell;
+    else at the nodes (the FEM's vertex rule), trapezoidal weights."""
     obstacles = scene_obstacles(scene)
     if obstacles is None:
         return None
-    obstacle_set = expand(obstacles)
-    index = ObstacleIndex(obstacle_set)
+    index = obstacle_index(obstacles)
+    obstacle_set = index.set
     law = law_parameters(obstacles, scene.body.radius)
     n_obstacles = len(obstacle_set.records)
     s_weights = _trapezoid_weights(np.asarray(trajectory.s, dtype=float))
@@ -53,16 +60,21 @@ def obstacle_contacts(scene, trajectory, limit: int = 20) -> Optional[dict]:
     friction = np.zeros((t.size, n_obstacles))
     touching = np.zeros((t.size, n_obstacles), dtype=bool)
     for i in range(t.size):
-        pairs = obstacle_force(index, law, r[i], V[i])
+        if at_cells:
+            points, velocities, stretch = cell_means(r[i], V[i], 1.0 + eps[i])
+            weights = np.diff(trajectory.s) * stretch
+        else:
+            points, velocities, weights = r[i], V[i], s_weights * (1.0 + eps[i])
+        pairs = obstacle_force(index, law, points, velocities)
         if pairs.nodes.size == 0:
             continue
-        weight = (s_weights * (1.0 + eps[i]))[pairs.nodes][:, None]
+        weight = weights[pairs.nodes][:, None]
         for name, parts, out in (("total", pairs.total, total), ("normal", pairs.normal_force, normal),
                                  ("friction", pairs.friction, friction)):
             vectors = np.zeros((n_obstacles, 3))
             np.add.at(vectors, pairs.obstacles, weight * parts)
             out[i] = np.linalg.norm(vectors, axis=1)
-        touching[i, np.unique(pairs.obstacles[pairs.gap < 0.0])] = True
+        touching[i, np.unique(pairs.obstacles[pairs.gap < TOUCH * law[L_SMOOTHING]])] = True
     any_contact = touching.any(axis=1)
     touched = np.flatnonzero(touching.any(axis=0))
     order = touched[np.argsort(-total[:, touched].max(axis=0), kind="stable")][:limit]

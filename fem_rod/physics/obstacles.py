@@ -287,12 +287,38 @@ def obstacle_index(obstacles: Obstacles) -> ObstacleIndex:
     return entry[1]
 
 
-def sampled_force(obstacles: Obstacles, rod_radius: float, r: np.ndarray, V: np.ndarray, stretch: np.ndarray):
-    """e Σ_j F_o,j per unstretched length at the nodes (N, 3): the obstacles' part of the sampled force ``F``."""
+def cell_means(*arrays: np.ndarray) -> list[np.ndarray]:
+    """Means of neighbouring nodes (the box cells' means) of each nodal array."""
+    return [0.5 * (a[1:] + a[:-1]) for a in arrays]
+
+
+def sampled_force(obstacles: Obstacles, rod_radius: float, r: np.ndarray, V: np.ndarray, stretch: np.ndarray,
+                  at_cells: bool = False):
+    """e Σ_j F_o,j per unstretched length at the nodes (N, 3): the obstacles' part of the sampled force ``F``.
+
+    ``at_cells``: the law at the cell means, as the box rows take it (on a curved contact the chord's
+    midpoint lies a sagitta h²/8ρ inside the arc, which a stiff penalty feels), and each node gets the
+    mean of its cells (the end nodes their cell's), so that the trapezoidal rule over the nodes gives
+    Σ_cells h F_cell, the rows' total."""
     index = obstacle_index(obstacles)
-    r3, V3 = _as3(r), _as3(V)
-    pairs = obstacle_force(index, law_parameters(obstacles, rod_radius), r3, V3)
-    return np.asarray(stretch)[:, None] * nodal_force(pairs, r3.shape[0])
+    r3, V3, stretch = _as3(r), _as3(V), np.asarray(stretch, dtype=float)
+    law = law_parameters(obstacles, rod_radius)
+    if not at_cells:
+        return stretch[:, None] * nodal_force(obstacle_force(index, law, r3, V3), r3.shape[0])
+    rc, Vc, ec = cell_means(r3, V3, stretch)
+    cells = ec[:, None] * nodal_force(obstacle_force(index, law, rc, Vc), rc.shape[0])
+    return cells_to_nodes(cells)
+
+
+def cells_to_nodes(cells: np.ndarray) -> np.ndarray:
+    """Nodal values whose trapezoidal integral is the cells' midpoint sum: interior nodes the mean of
+    their two cells, end nodes their one cell."""
+    nodes = np.zeros((cells.shape[0] + 1,) + cells.shape[1:])
+    nodes[:-1] += 0.5 * cells
+    nodes[1:] += 0.5 * cells
+    nodes[0] += 0.5 * cells[0]
+    nodes[-1] += 0.5 * cells[-1]
+    return nodes
 
 
 def gaps_near(obstacle_set: ObstacleSet, points: np.ndarray, rod_radius: float, reach: float):

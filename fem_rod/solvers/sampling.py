@@ -43,6 +43,7 @@ class PrimalFields:
     Omega_dot: np.ndarray
     omega: np.ndarray
     eps: np.ndarray         # (N,)
+    at_cells: bool = False  # the solver takes position-dependent contact at cell means (box; docs/obstacles.md §6)
 
 
 def planar_frames(theta: np.ndarray) -> np.ndarray:
@@ -69,7 +70,7 @@ def environment_force(primal: PrimalFields, scene: Scene, static: bool = False) 
                                           par, fields)
     if scene.environment.obstacles is not None:   # with the obstacles' contact forces (docs/obstacles.md §4)
         force = force + sampled_force(scene.environment.obstacles, scene.body.radius, primal.r, velocity,
-                                      1.0 + primal.eps)
+                                      1.0 + primal.eps, primal.at_cells)
     return force - gravity_vector(scene)
 
 

@@ -232,5 +232,5 @@ class SpatialBoxSolver(BoxLevels):
             t=level.t, s=self.s, r=self.positions(level), frames=C,
             V=np.zeros((self.s.size, 3)) if self.static else glob(y[:, eq.VELOCITY]), T=glob(y[:, eq.TENSION]),
             M=glob(moment), Omega=glob(curvature), Omega_dot=glob(curvature_rate), omega=glob(level.omega),
-            eps=level.eps.copy())
+            eps=level.eps.copy(), at_cells=True)
         return complete_sample(primal, self.scene, self.static)
