@@ -78,6 +78,10 @@ def summary(result: Result, gait: Optional[GaitMetrics]) -> dict:
         "tail_position": _finite_list(traj["r"][-1, 0]),
         "tip_displacement": _finite_list(traj["r"][-1, -1] - traj["r"][0, -1]),
     }
+    if scene.environment is not None and scene.environment.obstacles is not None:   # docs/obstacles.md §8
+        from fem_rod.observables.obstacles import obstacle_contacts
+
+        out["obstacles"] = obstacle_contacts(scene, traj, at_cells=result.solver == "box")
     keys = ("stride", "stride_per_period", "travel_direction", "efficiency", "shape_ratio", "max_curvature",
             "curvature_amplitude", "amplitude_to_wavelength", "curvature_wave_direction", "speed",
             "mean_velocity", "thrust", "drag", "muscle_power", "periodic", "steady", "periodicity_residual",
@@ -197,6 +201,13 @@ def format_summary(data: dict) -> str:
             f"  tip (head)    {xyz(data['tip_position'])}, displacement {xyz(data['tip_displacement'])}",
             f"  tail          {xyz(data['tail_position'])}",
         ]
+    contacts = data.get("obstacles")
+    if contacts:
+        most = contacts["contacts"][0] if contacts["contacts"] else None
+        lines.append(f"  obstacles     touched {contacts['touched']} of {contacts['count']}, in contact "
+                     f"{100 * contacts['fraction_in_contact']:.3g} % of the time"
+                     + (f"; most loaded {most['obstacle']} (peak {most['peak_force']:.4g}, "
+                        f"{most['time_in_contact']:.4g} in contact)" if most else ""))
     steps = "load steps" if data.get("mode") == "static" else "steps"
     lines.append(f"  {data['n_steps']} {steps} ({data['rejected_steps']} rejected), {data['newton_iterations']} "
                  f"Newton iterations, {data['wall_time_s']:.2f} s")

@@ -150,3 +150,26 @@ def test_frictionless_peg_transmits_the_tension():
     assert result.completed, result.message
     tension = np.linalg.norm(result.trajectory["T"][-1, [0, -1]], axis=1)
     assert tension[0] / tension[1] == pytest.approx(1.0, abs=3e-3)
+
+
+@pytest.mark.slow
+def test_run_json_reports_contacts_and_vtk_writes_the_obstacles(tmp_path, capsys):
+    import json
+
+    from fem_rod.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", str(SCENES / "peg_array.toml"), "--periods", "2", "--json", "--out", str(out), "--vtk"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    contacts = data["obstacles"]
+    assert contacts["count"] == 576 and 0 < contacts["touched"] < 50
+    assert 0 < contacts["fraction_in_contact"] <= 1
+    first = contacts["contacts"][0]
+    assert first["obstacle"].startswith("lattices[0] peg at [")
+    assert first["peak_force"] >= max(c["peak_force"] for c in contacts["contacts"]) and first["time_in_contact"] > 0
+    assert first["peak_normal_force"] > 0 and first["peak_friction_force"] > 0      # μ = 0.1 at the pegs
+    import pyvista as pv
+
+    mesh = pv.read(out / "vtk" / "obstacles.vtp")
+    drawn = np.unique(mesh.cell_data["obstacle"])
+    assert set(c["index"] for c in contacts["contacts"]) <= set(drawn.tolist()) and drawn.size < 576

@@ -54,7 +54,8 @@ MULTI_SAMPLES = 0        # no anti-aliasing: with software OpenGL (no GPU) 4x MS
 DRAWN_FIELDS = ("r", "tangent", "normal", "Omega")      # what a frame needs (positions, curvature)
 VIEW_DIRECTION_3D = np.array([0.6, -1.0, 0.8])       # oblique, from the front right and above
 COLOURS = {"background": (255, 255, 255), "ground": (238, 232, 218), "grid": (190, 180, 160),
-           "path": (150, 150, 150), "trail": (0, 0, 0), "head": (35, 35, 35), "text": (0, 0, 0)}
+           "path": (150, 150, 150), "trail": (0, 0, 0), "head": (35, 35, 35), "text": (0, 0, 0),
+           "obstacle": (120, 130, 150)}
 CMAP = "coolwarm"
 
 
@@ -192,6 +193,11 @@ def draw_environment(plotter, scene: Scene, bounds: np.ndarray, step: float, z: 
     points = np.array([(*p, z) for segment in ends for p in segment])
     lines = np.column_stack([np.full(len(ends), 2), 2 * np.arange(len(ends)), 2 * np.arange(len(ends)) + 1])
     plotter.add_mesh(pv.PolyData(points, lines=lines.ravel()), color=COLOURS["grid"], line_width=1, lighting=False)
+    from fem_rod.viz.obstacles import obstacle_mesh
+
+    obstacles = obstacle_mesh(scene, np.array([[x0, y0], [x1, y1]]), height=step)   # docs/obstacles.md §8
+    if obstacles is not None:
+        plotter.add_mesh(obstacles.translate((0.0, 0.0, z - 0.05 * step), inplace=False), color=COLOURS["obstacle"])
 
 
 @dataclass
