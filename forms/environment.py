@@ -26,6 +26,7 @@ import ufl
 
 from fem_rod.forms import quaternion as quat
 from fem_rod.forms.laws import forward_backward_switch
+from fem_rod.forms.obstacles import obstacle_force
 
 K_AXIS = ufl.as_vector((0.0, 0.0, 1.0))
 
@@ -70,6 +71,7 @@ class EnvironmentCoefficients:
     C_t: Any
     C_n: Any
     fields: EnvironmentFields
+    obstacles: Any = None      # forms/obstacles.py ObstacleCoefficients, only with obstacles (its own variant)
 
 
 def softplus(x):
@@ -143,7 +145,10 @@ def medium_loads(v, tau, c: EnvironmentCoefficients):
 def environment_loads(r, v, omega, tau, e, c: EnvironmentCoefficients, dim: int):
     """(f, q): the environment's force and couple per unstretched length (3-vectors, global)."""
     f, q = ground_loads(r, v, omega, tau, e, c, dim)
-    return f + medium_loads(v, tau, c), q
+    f = f + medium_loads(v, tau, c)
+    if c.obstacles is not None:   # docs/obstacles.md §6
+        f = f + obstacle_force(r, v, e, c.obstacles)
+    return f, q
 
 
 def _in_space(vector2, third=0.0):

@@ -11,7 +11,7 @@ import pytest
 from fem_rod.observables.obstacles import obstacle_contacts
 from fem_rod.scene import SceneError, load_scene
 from fem_rod.simulation import simulate
-from tests.conftest import SCENES, make_scene
+from tests.conftest import SCENES, make_scene, needs_dolfinx
 
 WALL_Y = -0.1
 ROD_RADIUS = 0.02
@@ -173,3 +173,36 @@ def test_run_json_reports_contacts_and_vtk_writes_the_obstacles(tmp_path, capsys
     mesh = pv.read(out / "vtk" / "obstacles.vtp")
     drawn = np.unique(mesh.cell_data["obstacle"])
     assert set(c["index"] for c in contacts["contacts"]) <= set(drawn.tolist()) and drawn.size < 576
+
+
+# -- the FEM solver: the same law through the UFL twin (one compiled planar variant with obstacles) ----
+
+@pytest.mark.fem
+@pytest.mark.compat
+@needs_dolfinx
+def test_fem_wall_impact_matches_the_box_and_the_formula():
+    zeta = 20.0 / (2.0 * math.sqrt(1e4))
+    expected = math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta ** 2))
+    e_box, _, _ = _wall_impact(20.0, 5e-4, 1e-4, "box")
+    e_fem, _, result = _wall_impact(20.0, 5e-4, 1e-4, "fem")
+    assert e_fem == pytest.approx(expected, rel=0.01)
+    assert e_fem == pytest.approx(e_box, rel=1e-6)      # a rigid translation: both solvers see one contact
+    contacts = obstacle_contacts(result.scene, result.trajectory)
+    assert contacts["touched"] == 1
+
+
+@pytest.mark.fem
+@pytest.mark.slow
+@needs_dolfinx
+def test_fem_capstan_at_half_a_turn():
+    """The FEM's obstacle slots (K nearest a node, refreshed at every Newton iterate): T1/T2 = exp(μπ)
+    within 1 % (measured -0.09 %), and ∫ F ds balances the end loads."""
+    result = simulate(_capstan_scene(math.pi), "fem")
+    assert result.completed, result.message
+    trajectory = result.trajectory
+    tension = np.linalg.norm(trajectory["T"][:, [0, -1]], axis=2)
+    late = trajectory.t >= 4.0
+    ratio = tension[late, 0] / tension[late, 1]
+    assert ratio.mean() == pytest.approx(math.exp(0.3 * math.pi), rel=0.01)
+    load = np.trapz(trajectory["F"][-1], trajectory.s, axis=0)
+    assert load[:2] == pytest.approx([ratio[-1] + 1.0, 0.0], abs=0.03)

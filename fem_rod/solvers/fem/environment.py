@@ -15,6 +15,7 @@ from fem_rod.forms.environment import EnvironmentCoefficients, EnvironmentFields
 from fem_rod.physics import environment as law
 from fem_rod.physics.fields import evaluate_field
 from fem_rod.solvers.fem import compat
+from fem_rod.solvers.fem.obstacles import FemObstacles
 
 # (EP slot, Taylor value/gradient attributes; the height also has a Hessian)
 FIELD_SLOTS = (
@@ -48,6 +49,7 @@ class FemEnvironment:
         self._functions = fields
         self.fields = EnvironmentFields(**fields)
         gravity = par[law.EP_GRAVITY]
+        self.obstacles = FemObstacles(solver) if scene.environment.obstacles is not None else None
         self.coefficients = EnvironmentCoefficients(
             ground=constant(par[law.EP_GROUND]), contact=constant(par[law.EP_CONTACT]),
             inverse_gravity=constant(1.0 / gravity if gravity > 0 else 0.0), gravity=constant(gravity),
@@ -58,7 +60,7 @@ class FemEnvironment:
             static_ratio=constant(par[law.EP_STATIC_RATIO]),
             stribeck_speed=constant(par[law.EP_STRIBECK] if par[law.EP_STRIBECK] > 0 else 1.0),
             eps_v=constant(par[law.EP_EPSV]), C_t=constant(par[law.EP_C_T]), C_n=constant(par[law.EP_C_N]),
-            fields=self.fields)
+            fields=self.fields, obstacles=None if self.obstacles is None else self.obstacles.coefficients)
         # node of every dof of the field spaces and of the position dofs
         n_nodes = solver.s.size
         node = lambda space: np.rint(space.tabulate_dof_coordinates()[:, 0] * (n_nodes - 1)).astype(int)  # noqa: E731
@@ -80,7 +82,10 @@ class FemEnvironment:
         return xy
 
     def update(self, array: np.ndarray) -> None:
-        """Expand the fields about the positions of the iterate ``array`` (skipped if unchanged)."""
+        """Expand the fields about the positions of the iterate ``array`` (skipped if unchanged); refill
+        the obstacle slots (docs/obstacles.md §6)."""
+        if self.obstacles is not None:
+            self.obstacles.update(array)
         if not self._mapped:
             return
         xy = self.nodal_positions(array)

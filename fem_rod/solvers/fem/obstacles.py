@@ -16,8 +16,8 @@ import numpy as np
 
 from fem_rod.forms.obstacles import OBSTACLE_SLOTS, RECORD, ObstacleCoefficients
 from fem_rod.physics.obstacles import (FAR_AWAY, L_DAMPING, L_EPS, L_RADIUS, L_SMOOTHING, L_STIFFNESS,
-                                       ObstacleIndex, contact_range, law_parameters, pair_gaps)
-from fem_rod.scene.obstacles import N_RECORD, PEG, R_KIND, R_X, expand
+                                       contact_range, law_parameters, obstacle_index, pair_gaps)
+from fem_rod.scene.obstacles import N_RECORD, PEG, R_KIND, R_X
 from fem_rod.solvers.box.obstacles import scene_obstacles
 from fem_rod.solvers.fem import compat
 
@@ -65,8 +65,8 @@ class FemObstacles:
         self.slots.x.array[:] = np.tile(self._empty, space.tabulate_dof_coordinates().shape[0])
         self._last = None
         if self.on:
-            self.set = expand(obstacles)
-            self.index = ObstacleIndex(self.set)
+            self.index = obstacle_index(obstacles)
+            self.set = self.index.set
             self._g_cut = contact_range(law)
 
     def nodal_positions(self, array: np.ndarray) -> np.ndarray:
