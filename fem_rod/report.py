@@ -78,6 +78,9 @@ def summary(result: Result, gait: Optional[GaitMetrics]) -> dict:
         "tail_position": _finite_list(traj["r"][-1, 0]),
         "tip_displacement": _finite_list(traj["r"][-1, -1] - traj["r"][0, -1]),
     }
+    from fem_rod.observables.contact import contact_observables
+
+    out.update(contact_observables(traj, scene))   # a ground that can be left (docs/environment.md); else nothing
     if scene.environment is not None and scene.environment.obstacles is not None:   # docs/obstacles.md §8
         from fem_rod.observables.obstacles import obstacle_contacts
 
