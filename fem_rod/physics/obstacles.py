@@ -240,35 +240,44 @@ class ObstacleIndex:
         self.tree = cKDTree(obstacle_set.centres) if self.n_pegs else None
         self.max_radius = obstacle_set.max_peg_radius
 
-    def near(self, points: np.ndarray, reach) -> list[np.ndarray]:
-        """For each point (M, ≥2), the indices of the pegs whose surface is within ``reach`` (scalar or (M,)),
-        then every wall; pegs nearest first."""
-        points = np.atleast_2d(points)
-        reach = np.broadcast_to(np.asarray(reach, dtype=float), (points.shape[0],))
-        if self.tree is None:
-            return [self.walls.copy() for _ in range(points.shape[0])]
-        lists = self.tree.query_ball_point(points[:, :2], reach + self.max_radius, return_sorted=False)
-        found = []
-        for point, candidates, limit in zip(points, lists, reach):
-            candidates = np.asarray(candidates, dtype=np.int64)
-            if candidates.size:
-                distance = np.hypot(*(self.records[candidates, R_X:R_Y + 1] - point[:2]).T) - \
-                    self.records[candidates, R_RADIUS]
-                keep = distance <= limit
-                candidates = candidates[keep][np.argsort(distance[keep], kind="stable")]
-            found.append(np.concatenate([candidates, self.walls]))
-        return found
-
     def candidates_csr(self, points: np.ndarray, reach) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`near` as CSR arrays ``(offsets (M+1,), indices)`` for the numba kernels."""
-        lists = self.near(points, reach)
-        offsets = np.zeros(len(lists) + 1, dtype=np.int64)
-        offsets[1:] = np.cumsum([len(c) for c in lists])
-        indices = np.concatenate(lists).astype(np.int64) if lists else np.zeros(0, dtype=np.int64)
+        """For each point (M, ≥2), the pegs whose surface is within ``reach`` (scalar or (M,)), nearest first,
+        then every wall: CSR arrays ``(offsets (M+1,), indices)`` (vectorised; the numba kernels read them)."""
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        m = points.shape[0]
+        reach = np.broadcast_to(np.asarray(reach, dtype=float), (m,))
+        n_walls = self.walls.size
+        if self.tree is None:
+            offsets = np.arange(m + 1, dtype=np.int64) * n_walls
+            return offsets, np.tile(self.walls, m).astype(np.int64)
+        lists = self.tree.query_ball_point(points[:, :2], reach + self.max_radius, return_sorted=False)
+        counts = np.fromiter((len(c) for c in lists), dtype=np.int64, count=m)
+        owner = np.repeat(np.arange(m), counts)
+        pegs = np.fromiter((j for c in lists for j in c), dtype=np.int64, count=int(counts.sum()))
+        distance = np.hypot(self.records[pegs, R_X] - points[owner, 0], self.records[pegs, R_Y] - points[owner, 1]) \
+            - self.records[pegs, R_RADIUS]
+        keep = distance <= reach[owner]
+        owner, pegs, distance = owner[keep], pegs[keep], distance[keep]
+        order = np.lexsort((distance, owner))
+        owner, pegs = owner[order], pegs[order]
+        peg_counts = np.bincount(owner, minlength=m)
+        offsets = np.zeros(m + 1, dtype=np.int64)
+        offsets[1:] = np.cumsum(peg_counts + n_walls)
+        indices = np.empty(offsets[-1], dtype=np.int64)
+        starts = offsets[:-1]
+        rank = np.arange(owner.size) - np.repeat(np.cumsum(peg_counts) - peg_counts, peg_counts)
+        indices[starts[owner] + rank] = pegs
+        for w, wall in enumerate(self.walls):
+            indices[starts + peg_counts + w] = wall
         return offsets, indices
 
+    def near(self, points: np.ndarray, reach) -> list[np.ndarray]:
+        """:meth:`candidates_csr` as one index array a point."""
+        offsets, indices = self.candidates_csr(points, reach)
+        return np.split(indices, offsets[1:-1])
+
     def pairs(self, points: np.ndarray, reach) -> tuple[np.ndarray, np.ndarray]:
-        """(point index, obstacle index) of every candidate pair: :meth:`near` flattened."""
+        """(point index, obstacle index) of every candidate pair."""
         offsets, indices = self.candidates_csr(points, reach)
         return np.repeat(np.arange(offsets.size - 1), np.diff(offsets)), indices
 

@@ -15,7 +15,7 @@ from typing import Optional
 
 import numpy as np
 
-from fem_rod.physics.obstacles import contact_range, law_parameters, obstacle_index, pair_gaps
+from fem_rod.physics.obstacles import _as3, contact_range, law_parameters, obstacle_index, pair_gaps
 
 MARGIN_FLOOR = 0.02     # in L: the least margin, whatever the speeds
 MISSED_OBSTACLE = "an obstacle came into contact range that the step's candidate lists did not hold"
@@ -40,7 +40,7 @@ class BoxObstacles:
         self.law = law_parameters(obstacles, scene.body.radius)
         self.rod_radius = scene.body.radius
         self.g_cut = contact_range(self.law)
-        self._candidates: Optional[list[set]] = None
+        self._candidate_codes: Optional[np.ndarray] = None
         self.width = 1
 
     def columns(self, chain: np.ndarray, margin: float) -> np.ndarray:
@@ -48,26 +48,28 @@ class BoxObstacles:
         mid = 0.5 * (chain[1:] + chain[:-1])
         half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
         reach = self.rod_radius + self.g_cut + half + max(margin, MARGIN_FLOOR)
-        lists = self.index.near(mid, reach)
-        self._candidates = [set(c.tolist()) for c in lists]
-        self.width = max(1, max(len(c) for c in lists))
-        out = np.full((len(lists), self.width), -1.0)
-        for k, candidates in enumerate(lists):
-            out[k, :len(candidates)] = candidates
+        offsets, indices = self.index.candidates_csr(mid, reach)
+        counts = np.diff(offsets)
+        n_cells = mid.shape[0]
+        self._candidate_codes = np.repeat(np.arange(n_cells), counts) * len(self.set.records) + indices
+        self.width = max(1, int(counts.max(initial=0)))
+        out = np.full((n_cells, self.width), -1.0)
+        rows = np.repeat(np.arange(n_cells), counts)
+        out[rows, np.arange(indices.size) - offsets[rows]] = indices
         return out
 
     def missed(self, chain: np.ndarray) -> Optional[str]:
         """After a step: the first cell in contact range of an obstacle not among its candidates (a message), else None."""
-        if self._candidates is None:
+        if self._candidate_codes is None:
             return None
         mid = 0.5 * (chain[1:] + chain[:-1])
         half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
-        lists = self.index.near(mid, self.rod_radius + self.g_cut + half)
-        for k, near in enumerate(lists):
-            for j in near:
-                if int(j) in self._candidates[k]:
-                    continue
-                gap, _ = pair_gaps(self.set.records[[j]], mid[[k]], self.rod_radius)
-                if gap[0] < self.g_cut + half[k]:
-                    return f"cell {k} reached obstacle {self.set.name(int(j))} that was not among its candidates"
-        return None
+        cells, obstacles = self.index.pairs(mid, self.rod_radius + self.g_cut + half)
+        gap, _ = pair_gaps(self.set.records[obstacles], _as3(mid)[cells], self.rod_radius)
+        close = gap < self.g_cut + half[cells]
+        codes = cells[close] * len(self.set.records) + obstacles[close]
+        lost = ~np.isin(codes, self._candidate_codes)
+        if not lost.any():
+            return None
+        k, j = int(cells[close][lost][0]), int(obstacles[close][lost][0])
+        return f"cell {k} reached obstacle {self.set.name(j)} that was not among its candidates"
