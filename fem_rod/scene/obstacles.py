@@ -160,7 +160,6 @@ class Obstacles(_Strict):
                                                              "may give their own)")
     contact_eps_v: float = Field(1e-3, gt=0, le=10.0, description="regularisation speed ε_o of the contact "
                                                                   "friction, in c")
-    slots: int = Field(4, ge=1, le=64, description="FEM: obstacle slots per cell (the nearest candidates)")
     pegs: list[Peg] = Field(default_factory=list, description="single pegs")
     lattices: list[Lattice] = Field(default_factory=list, description="peg lattices")
     walls: list[Wall] = Field(default_factory=list, description="walls (half-spaces)")

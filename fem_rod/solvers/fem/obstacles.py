@@ -84,21 +84,24 @@ class FemObstacles:
             return
         self._last = r.copy()
         rod_radius = self.law[L_RADIUS]
-        lists = self.index.near(r, rod_radius + self._g_cut + SLOT_MARGIN)
-        table = np.tile(self._empty, (self._n_nodes, 1))
+        offsets, indices = self.index.candidates_csr(r, rod_radius + self._g_cut + SLOT_MARGIN)
+        counts = np.diff(offsets)
         records = self.set.records
-        for node, candidates in enumerate(lists):
-            if candidates.size == 0:
-                continue
-            if candidates.size > OBSTACLE_SLOTS:
-                gaps, _ = pair_gaps(records[candidates], np.repeat(r[[node]], candidates.size, axis=0), rod_radius)
-                order = np.argsort(gaps, kind="stable")
-                candidates = candidates[order]
-                if gaps[order[OBSTACLE_SLOTS]] < self._g_cut:
-                    raise TooManyContacts(
-                        f"node {node} is within contact range of {np.count_nonzero(gaps < self._g_cut)} obstacles; "
-                        f"the FEM has {OBSTACLE_SLOTS} obstacle slots a node (a lattice this dense needs the box "
-                        f"solver)")
-                candidates = candidates[:OBSTACLE_SLOTS]
-            table[node, :RECORD * candidates.size] = records[candidates].ravel()
+        for node in np.flatnonzero(counts > OBSTACLE_SLOTS):   # rare: keep the K nearest, refuse a (K+1)-th contact
+            candidates = indices[offsets[node]:offsets[node + 1]]
+            gaps, _ = pair_gaps(records[candidates], np.repeat(r[[node]], candidates.size, axis=0), rod_radius)
+            order = np.argsort(gaps, kind="stable")
+            if gaps[order[OBSTACLE_SLOTS]] < self._g_cut:
+                raise TooManyContacts(
+                    f"node {node} is within contact range of {np.count_nonzero(gaps < self._g_cut)} obstacles; "
+                    f"the FEM has {OBSTACLE_SLOTS} obstacle slots a node (a lattice this dense needs the box "
+                    f"solver)")
+            indices[offsets[node]:offsets[node + 1]] = candidates[order]
+        kept = np.minimum(counts, OBSTACLE_SLOTS)
+        rows = np.repeat(np.arange(self._n_nodes), kept)
+        rank = np.arange(rows.size) - np.repeat(np.cumsum(kept) - kept, kept)
+        chosen = indices[offsets[rows] + rank]
+        table = np.tile(self._empty, (self._n_nodes, 1)).reshape(self._n_nodes, OBSTACLE_SLOTS, RECORD)
+        table[rows, rank] = records[chosen]
+        table = table.reshape(self._n_nodes, -1)
         self.slots.x.array[:] = table[self._slot_nodes].ravel()
