@@ -206,3 +206,25 @@ def test_fem_capstan_at_half_a_turn():
     assert ratio.mean() == pytest.approx(math.exp(0.3 * math.pi), rel=0.01)
     load = np.trapz(trajectory["F"][-1], trajectory.s, axis=0)
     assert load[:2] == pytest.approx([ratio[-1] + 1.0, 0.0], abs=0.03)
+
+
+@pytest.mark.slow
+def test_environments_demo_runs_and_writes_its_files(tmp_path):
+    """demos/environments.py (box only, 2 periods, no GIFs): every table row printed, the VTK series written."""
+    import os
+    import subprocess
+    import sys
+
+    from tests.conftest import REPO
+
+    env = {**os.environ, "FEM_ROD_DEMO_OUT": str(tmp_path), "FEM_ROD_DEMO_PERIODS": "2",
+           "FEM_ROD_DEMO_SOLVERS": "box", "FEM_ROD_DEMO_NO_GIF": "1"}
+    completed = subprocess.run([sys.executable, str(REPO / "demos" / "environments.py")], capture_output=True,
+                               text=True, env=env, timeout=600)
+    assert completed.returncode == 0, completed.stderr
+    lines = completed.stdout.splitlines()
+    for name in ("nominal", "slope", "friction_patch", "swimming_rft", "peg_array"):
+        assert any(line.startswith(name) and " box " in line for line in lines), name
+        assert (tmp_path / name / "body.pvd").exists()
+    assert (tmp_path / "peg_array" / "obstacles.vtp").exists()
+    assert sum(line.strip().startswith(("0.20", "0.25", "0.40")) for line in lines) == 3
