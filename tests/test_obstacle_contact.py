@@ -11,7 +11,7 @@ import pytest
 from fem_rod.observables.obstacles import obstacle_contacts
 from fem_rod.scene import SceneError, load_scene
 from fem_rod.simulation import simulate
-from tests.conftest import SCENES, make_scene, needs_dolfinx
+from tests.conftest import REPO, SCENES, make_scene, needs_dolfinx
 
 WALL_Y = -0.1
 ROD_RADIUS = 0.02
@@ -228,3 +228,48 @@ def test_environments_demo_runs_and_writes_its_files(tmp_path):
         assert (tmp_path / name / "body.pvd").exists()
     assert (tmp_path / "peg_array" / "obstacles.vtp").exists()
     assert sum(line.strip().startswith(("0.20", "0.25", "0.40")) for line in lines) == 3
+
+
+def test_wall_impact_in_3d_matches_the_planar_run():
+    """The spatial box rows take the same law (a vertical wall and a peg the body never reaches)."""
+    scene = make_scene(dim=3, body={"EI": 1.0, "EA": 1e4, "alpha": 0.0, "radius": ROD_RADIUS},
+                       environment={"obstacles": {"stiffness": 1e4, "damping": 20.0, "smoothing": 1e-4,
+                                                  "friction": 0.0,
+                                                  "walls": [{"point": [0, WALL_Y, 0], "normal": [0, 1, 0]}],
+                                                  "pegs": [{"center": [0.5, 0.3], "radius": 0.05}]}},
+                       initial={"velocity": [0.0, -1.0, 0.0]},
+                       numerics={"N": 11, "dt": 5e-4, "scheme": "bdf2"},
+                       run={"periods": 0.2, "measure_periods": 1})
+    result = simulate(scene, "box")
+    assert result.completed, result.message
+    e_3d = result.trajectory["V"][-1, :, 1].mean()
+    e_planar, _, _ = _wall_impact(20.0, 5e-4, 1e-4)
+    assert e_3d == pytest.approx(e_planar, rel=1e-8)
+    assert np.abs(result.trajectory["r"][:, :, 2]).max() < 1e-12
+
+
+@pytest.mark.parametrize("obstacles, message", [
+    ({"pegs": [{"center": [0.5, 0.5], "radius": 0.1}, {"center": [0.6, 0.5], "radius": 0.1}]},
+     "environment.obstacles: pegs[0] at [0.5, 0.5] and pegs[1] at [0.6, 0.5] overlap (centres 0.1 apart"),
+    ({"pegs": [{"center": [0.5, 0.05], "radius": 0.1}]}, "penetrates obstacle pegs[0] at [0.5, 0.05] at node"),
+    ({"walls": [{"point": [0, 0.01], "normal": [0, 1]}]}, "penetrates obstacle walls[0] through [0, 0.01] at node 0"),
+])
+def test_bad_obstacles_exit_2_before_any_solve(tmp_path, capsys, obstacles, message):
+    import tomli_w
+
+    from fem_rod.cli import main
+
+    path = tmp_path / "scene.toml"
+    path.write_bytes(tomli_w.dumps({"units": "dimensionless", "body": {"radius": 0.02},
+                                    "environment": {"obstacles": obstacles}}).encode())
+    assert main(["run", str(path)]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_peg_spacing_study_validates_every_point():
+    from fem_rod.studies.sweep_spec import load_sweep_spec
+
+    spec = load_sweep_spec(REPO / "demos" / "sweeps" / "peg_spacing.toml")
+    assert spec.size == 10
+    spacings = [spec.scenes[flat].environment.obstacles.lattices[0].spacing for flat in range(spec.size)]
+    assert spacings == pytest.approx(np.linspace(0.15, 0.6, 10))

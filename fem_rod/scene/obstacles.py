@@ -247,7 +247,7 @@ def overlap_problems(obstacle_set: ObstacleSet) -> list[str]:
         for i, j in sorted(tree.query_pairs(2.0 * largest)):
             distance = float(np.hypot(*(pegs[i, R_X:R_Y + 1] - pegs[j, R_X:R_Y + 1])))
             if distance < pegs[i, R_RADIUS] + pegs[j, R_RADIUS]:
-                problems.append(f"obstacles {obstacle_set.name(i)} and {obstacle_set.name(j)} overlap "
+                problems.append(f"{obstacle_set.name(i)} and {obstacle_set.name(j)} overlap "
                                 f"(centres {distance:.4g} apart, radii {pegs[i, R_RADIUS]:g} + "
                                 f"{pegs[j, R_RADIUS]:g}): pegs must be disjoint")
                 if len(problems) >= 5:
@@ -261,7 +261,7 @@ def overlap_problems(obstacle_set: ObstacleSet) -> list[str]:
         # distance of the peg's axis from the wall plane, measured in the horizontal plane
         reach = ((pegs[:, R_X] - wall[R_X]) * normal[0] + (pegs[:, R_Y] - wall[R_Y]) * normal[1]) / horizontal
         for i in np.flatnonzero(reach < pegs[:, R_RADIUS])[:5]:
-            problems.append(f"obstacles {obstacle_set.name(i)} and {obstacle_set.name(wall_index)} overlap "
+            problems.append(f"{obstacle_set.name(i)} and {obstacle_set.name(wall_index)} overlap "
                             f"(the peg's surface reaches {pegs[i, R_RADIUS] - reach[i]:.4g} L behind the wall)")
     return problems
 
