@@ -4,7 +4,8 @@ Each sample of a trajectory becomes one polyline through the nodes (global
 positions) with point data: curvature ``Omega`` (and its signed in-plane part
 ``curvature``), ``moment``, ``tension``, ``velocity``, ``friction`` (ground force),
 ``torque``, ``strain`` and ``radius`` (for ParaView's Tube filter, "vary radius
-by scalar"). The ``.pvd`` index lists every file with its time. Written with
+by scalar"). The ``.pvd`` index lists every file with its time. A scene with a terrain or a
+friction map also gets ``ground.vts`` (:mod:`fem_rod.viz.environment`). Written with
 pyvista; the index is ParaView's small XML collection format.
 """
 from __future__ import annotations
@@ -46,6 +47,10 @@ def write_pvd(directory: str | Path, trajectory: Trajectory, scene: Scene, every
         ET.SubElement(datasets, "DataSet", timestep=repr(float(trajectory.t[index])), part="0", file=file_name)
     index_path = directory / f"{stem}.pvd"
     ET.ElementTree(collection).write(index_path, xml_declaration=True)
+    from fem_rod.viz.environment import varies, write_ground
+
+    if varies(scene):   # the terrain / friction map under the body (ground.vts, docs/environment.md)
+        write_ground(directory, scene, trajectory)
     return index_path
 
 

@@ -54,7 +54,8 @@ MULTI_SAMPLES = 0        # no anti-aliasing: with software OpenGL (no GPU) 4x MS
 DRAWN_FIELDS = ("r", "tangent", "normal", "Omega")      # what a frame needs (positions, curvature)
 VIEW_DIRECTION_3D = np.array([0.6, -1.0, 0.8])       # oblique, from the front right and above
 COLOURS = {"background": (255, 255, 255), "ground": (238, 232, 218), "grid": (190, 180, 160),
-           "path": (150, 150, 150), "trail": (0, 0, 0), "head": (35, 35, 35), "text": (0, 0, 0)}
+           "path": (150, 150, 150), "trail": (0, 0, 0), "head": (35, 35, 35), "text": (0, 0, 0),
+           "ground_high": (205, 185, 140)}   # the highest friction of a friction map (docs/environment.md)
 CMAP = "coolwarm"
 
 
@@ -182,7 +183,19 @@ def draw_environment(plotter, scene: Scene, bounds: np.ndarray, step: float, z: 
     import pyvista as pv
 
     (x0, y0), (x1, y1) = np.floor(bounds[0] / step) * step, np.ceil(bounds[1] / step) * step
-    if scene.ground is not None:
+    from fem_rod.viz.environment import ground_surface, varies
+
+    if varies(scene):   # terrain and friction maps (docs/environment.md): the ground shaded by κ2
+        surface = ground_surface(scene, ((x0, y0), (x1, y1)), 0.25 * step)
+        surface.points[:, 2] += z - 0.05 * step
+        kappa2 = surface.point_data["kappa2"]
+        low, high = float(kappa2.min()), float(kappa2.max())
+        weight = (kappa2 - low) / (high - low) if high > low else np.zeros_like(kappa2)
+        colours = np.array(COLOURS["ground"]) + weight[:, None] * (np.array(COLOURS["ground_high"]) -
+                                                                   np.array(COLOURS["ground"]))
+        surface.point_data["colour"] = np.round(colours).astype(np.uint8)
+        plotter.add_mesh(surface, scalars="colour", rgb=True, lighting=False)
+    elif scene.ground is not None:
         plane = pv.Plane(center=(0.5 * (x0 + x1), 0.5 * (y0 + y1), z - 0.05 * step), direction=(0, 0, 1),
                          i_size=x1 - x0, j_size=y1 - y0)
         plotter.add_mesh(plane, color=COLOURS["ground"], lighting=False)
