@@ -221,3 +221,20 @@ def test_the_solvers_agree_on_a_rod_resting_in_a_sine_valley():
         shapes[solver] = traj["r"][-1]
     assert shapes["box"][:, 2].min() < -0.04   # it lies in the valley
     np.testing.assert_allclose(shapes["fem"], shapes["box"], atol=1e-3 * 0.05 + 2e-4)
+
+
+def test_vtk_writes_the_ground_with_the_friction_map(tmp_path):
+    """--vtk: ground.vts beside the body series, with the map's κ2 (3.9 on the ground, 15.6 beyond x = -3)."""
+    import pyvista as pv
+
+    from fem_rod.viz.environment import ground_surface
+
+    scene = load_scene(SCENES / "friction_patch.toml")
+    surface = ground_surface(scene, ((-4.0, -0.5), (0.0, 0.5)), 0.05)
+    x, kappa2 = surface.points[:, 0], surface.point_data["kappa2"]
+    np.testing.assert_allclose(kappa2[x < -3.5], 15.6, rtol=1e-7)
+    np.testing.assert_allclose(kappa2[x > -2.5], 3.9, rtol=1e-7)
+    assert main(["run", str(SCENES / "friction_patch.toml"), "--set", "periods=1", "--out", str(tmp_path),
+                 "--vtk", "--vtk-every", "25", "--quiet"]) == 0
+    ground = pv.read(tmp_path / "vtk" / "ground.vts")
+    assert ground.n_points > 100 and np.allclose(ground.point_data["kappa2"], 3.9)   # one period: not there yet
