@@ -39,13 +39,20 @@ def test_elastic_wall_impact_loses_energy_only_at_the_schemes_order():
     """α = 0, no contact damping: the continuous bounce is perfectly elastic; BDF2's numerical
     dissipation over the contact shrinks as Δt³ (measured 1 - e = 6.3e-4, 8.2e-5, 1.0e-5 at
     Δt = 1e-3, 5e-4, 2.5e-4; contact time π/ω0 = 0.031)."""
-    losses = []
+    from fem_rod.observables import energy_budget
+
+    losses, residuals = [], []
     for dt in (1e-3, 5e-4):
         e, depth, result = _wall_impact(0.0, dt, 1e-3)
         losses.append(1.0 - e ** 2)            # the share of kinetic energy lost
         assert depth == pytest.approx(1.0 / math.sqrt(1e4), rel=0.03)   # v0/ω0, and the δ-smoothing
+        # the energy budget counts the contact force's work in the ground work (it is part of F)
+        budget = energy_budget(result.trajectory, result.scene)
+        assert budget.ground_work.min() == pytest.approx(-0.5, rel=0.01)   # all the kinetic energy, stored
+        residuals.append(budget.relative_residual())
     assert 0 < losses[1] < 3e-4
     assert losses[0] / losses[1] > 6.0       # order ≥ 2.6
+    assert residuals[1] < 2e-3 and residuals[0] / residuals[1] > 3.0     # measured 5.2e-3, 1.3e-3
 
 
 @pytest.mark.parametrize("damping", [20.0, 60.0])
