@@ -237,6 +237,7 @@ def test_environments_demo_runs_and_writes_its_files(tmp_path):
     assert sum(line.strip().startswith(("0.20", "0.25", "0.40")) for line in lines) == 3
 
 
+@pytest.mark.slow
 def test_wall_impact_in_3d_matches_the_planar_run():
     """The spatial box rows take the same law (a vertical wall and a peg the body never reaches)."""
     scene = make_scene(dim=3, body={"EI": 1.0, "EA": 1e4, "alpha": 0.0, "radius": ROD_RADIUS},
