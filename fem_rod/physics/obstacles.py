@@ -11,10 +11,12 @@ point ``r`` moving at ``V``, with the gap ``g = d_j(r) - a`` and the outward nor
 beyond the contact range ``g > X_CUT δ``). The law parameters are one vector
 (``L_STIFFNESS … L_RADIUS``).
 
-Implementations: :func:`contact_force` (numba, one obstacle, complex-step safe: the box
-rows differentiate it by complex step, :func:`force_and_slopes`), :func:`pair_forces`
-(numpy over (node, obstacle) pairs: sampling, observables, the energy budget) and the UFL
-twin :mod:`fem_rod.forms.obstacles`. ``tests/test_obstacles.py`` checks them pointwise.
+Implementations: :func:`contact_force` (numba, one obstacle, complex-step safe), called by
+:func:`obstacle_loads` from the environment's law (:mod:`fem_rod.physics.environment`), which
+the box rows differentiate by complex step (:func:`force_and_slopes` is that derivative for one
+point, checked against finite differences in the tests); :func:`pair_forces` (numpy over
+(node, obstacle) pairs: sampling, observables, the energy budget) and the UFL twin
+:mod:`fem_rod.forms.obstacles`. ``tests/test_obstacles.py`` checks them pointwise.
 
 The spatial index :class:`ObstacleIndex` (``scipy.spatial.cKDTree`` on the peg centres)
 selects the obstacles near given points: CSR candidate lists for the box, ``K`` nearest
