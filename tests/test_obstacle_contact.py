@@ -281,3 +281,13 @@ def test_peg_spacing_study_validates_every_point():
     assert spec.size == 10
     spacings = [spec.scenes[flat].environment.obstacles.lattices[0].spacing for flat in range(spec.size)]
     assert spacings == pytest.approx(np.linspace(0.15, 0.6, 10))
+
+
+def test_describe_lists_the_obstacles(capsys):
+    from fem_rod.cli import main
+
+    assert main(["describe", str(SCENES / "peg_array.toml")]) == 0
+    text = capsys.readouterr().out
+    assert "obstacles (docs/obstacles.md): 576 pegs (0 single; lattices: hex spacing 0.25 radius 0.04 (576 pegs))" \
+        in text
+    assert "no force beyond a gap of 0.04" in text

@@ -500,4 +500,8 @@ def environment_summary(scene) -> list[str]:
         c_t, c_n = law.medium_coefficients(scene)
         source = "given" if env.medium.C_t is not None else f"{env.medium.formula} formula, viscosity {env.medium.viscosity:g}"
         lines.append(f"  resistive-force medium: C_t = {c_t:.4g}, C_n = {c_n:.4g} ({source})")
+    if env.obstacles is not None:
+        from fem_rod.scene.obstacles import obstacle_summary
+
+        lines += obstacle_summary(env.obstacles, scene.body.radius)
     return lines

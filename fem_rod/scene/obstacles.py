@@ -301,3 +301,17 @@ def obstacle_problems(scene) -> list[str]:
     problems += [f"environment.obstacles: {p}" for p in
                  penetration_problems(expand(obstacles), initial_positions(scene, s), s, scene.body.radius)]
     return problems
+
+
+def obstacle_summary(obstacles: Obstacles, rod_radius: float) -> list[str]:
+    """Lines for ``fem-rod describe``: the obstacles and their contact law (docs/obstacles.md)."""
+    obstacle_set = expand(obstacles)
+    walls = len(obstacle_set.records) - obstacle_set.n_pegs
+    lattices = ", ".join(f"{l.kind} spacing {l.spacing:g} radius {l.radius:g} ({len(l.centres())} pegs)"
+                         for l in obstacles.lattices)
+    contact_range = 40.0 * obstacles.smoothing   # fem_rod.physics.obstacles.X_CUT δ
+    return [f"  obstacles (docs/obstacles.md): {obstacle_set.n_pegs} pegs ({len(obstacles.pegs)} single"
+            + (f"; lattices: {lattices}" if lattices else "") + f"), {walls} wall(s)",
+            f"    contact with the tube of radius {rod_radius:g}: k = {obstacles.stiffness:g}, "
+            f"c = {obstacles.damping:g}, smoothing δ = {obstacles.smoothing:g} (no force beyond a gap of "
+            f"{contact_range:.3g}), friction μ = {obstacles.friction:g} (ε = {obstacles.contact_eps_v:g})"]
