@@ -307,8 +307,9 @@ def obstacle_summary(obstacles: Obstacles, rod_radius: float) -> list[str]:
     """Lines for ``fem-rod describe``: the obstacles and their contact law (docs/obstacles.md)."""
     obstacle_set = expand(obstacles)
     walls = len(obstacle_set.records) - obstacle_set.n_pegs
-    lattices = ", ".join(f"{l.kind} spacing {l.spacing:g} radius {l.radius:g} ({len(l.centres())} pegs)"
-                         for l in obstacles.lattices)
+    lattices = ", ".join(f"{lattice.kind} spacing {lattice.spacing:g} radius {lattice.radius:g} "
+                         f"({len(lattice.centres())} pegs)"
+                         for lattice in obstacles.lattices)
     contact_range = 40.0 * obstacles.smoothing   # fem_rod.physics.obstacles.X_CUT δ
     return [f"  obstacles (docs/obstacles.md): {obstacle_set.n_pegs} pegs ({len(obstacles.pegs)} single"
             + (f"; lattices: {lattices}" if lattices else "") + f"), {walls} wall(s)",
