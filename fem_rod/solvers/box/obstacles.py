@@ -41,13 +41,16 @@ class BoxObstacles:
         self.rod_radius = scene.body.radius
         self.g_cut = contact_range(self.law)
         self._candidate_codes: Optional[np.ndarray] = None
+        self._listed_at = None
         self.width = 1
 
     def columns(self, chain: np.ndarray, margin: float) -> np.ndarray:
         """Candidate columns (n_cells, width) for the cells of the node chain (N, 3): obstacle indices, -1 after."""
         mid = 0.5 * (chain[1:] + chain[:-1])
         half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
-        reach = self.rod_radius + self.g_cut + half + max(margin, MARGIN_FLOOR)
+        margin = max(margin, MARGIN_FLOOR)
+        reach = self.rod_radius + self.g_cut + half + margin
+        self._listed_at = (mid, half, margin)
         offsets, indices = self.index.candidates_csr(mid, reach)
         counts = np.diff(offsets)
         n_cells = mid.shape[0]
@@ -64,6 +67,12 @@ class BoxObstacles:
             return None
         mid = 0.5 * (chain[1:] + chain[:-1])
         half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
+        listed_mid, listed_half, margin = self._listed_at
+        # an obstacle left out was farther than a + g_cut + h/2 + margin from the listed midpoint: no cell
+        # that moved less than the margin (its half-length grown by as little) can have reached it
+        moved = np.linalg.norm(mid - listed_mid, axis=1) + np.maximum(half - listed_half, 0.0)
+        if moved.max() <= margin:
+            return None
         cells, obstacles = self.index.pairs(mid, self.rod_radius + self.g_cut + half)
         gap, _ = pair_gaps(self.set.records[obstacles], _as3(mid)[cells], self.rod_radius)
         close = gap < self.g_cut + half[cells]
