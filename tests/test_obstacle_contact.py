@@ -291,3 +291,28 @@ def test_describe_lists_the_obstacles(capsys):
     assert "obstacles (docs/obstacles.md): 576 pegs (0 single; lattices: hex spacing 0.25 radius 0.04 (576 pegs))" \
         in text
     assert "no force beyond a gap of 0.04" in text
+
+
+def test_a_step_that_jumps_past_its_candidate_lists_is_refused_and_retaken(monkeypatch):
+    """With no margin for motion (patched to 0), the first step carries the body into contact range of a peg
+    it did not list: the step is refused and taken again with fresh lists, and the body bounces off."""
+    from fem_rod.solvers.box import obstacles as box_obstacles
+
+    monkeypatch.setattr(box_obstacles, "MARGIN_FLOOR", 0.0)
+    monkeypatch.setattr(box_obstacles, "FIRST_MARGIN", 0.0)
+    peg_radius, gap, smoothing = 0.05, 0.0068, 1e-4       # listed within a + 40 δ + h/2 = a + 0.0065
+    scene = make_scene(body={"EI": 1.0, "EA": 1e4, "radius": ROD_RADIUS},
+                       environment={"obstacles": {"stiffness": 1e4, "damping": 0.0, "smoothing": smoothing,
+                                                  "pegs": [{"center": [0.5, -(ROD_RADIUS + peg_radius + gap)],
+                                                            "radius": peg_radius}]}},
+                       initial={"velocity": [0.0, -1.0]},
+                       numerics={"N": 201, "dt": 5e-4, "scheme": "bdf2"},
+                       run={"periods": 0.06, "measure_periods": 1})
+    result = simulate(scene, "box")
+    assert result.completed, result.message
+    assert result.stats.rejected_steps >= 1 and box_obstacles.MISSED_OBSTACLE in result.stats.outcomes
+    trajectory = result.trajectory
+    assert trajectory["V"][-1, 100, 1] > 0.0              # the body's middle bounced off the peg
+    gaps = np.hypot(trajectory["r"][:, :, 0] - 0.5,
+                    trajectory["r"][:, :, 1] + ROD_RADIUS + peg_radius + gap) - peg_radius - ROD_RADIUS
+    assert -0.5 * peg_radius < gaps.min() < 0.0           # it pressed in (0.025 measured), nothing tunnelled

@@ -86,9 +86,9 @@ class BoxLevels:
         if not self._obstacles.on:
             return environment.par, environment.fields, cells
         # candidate obstacles of each cell (docs/obstacles.md §5): twice what a node moved in the last step
-        moved = np.max(np.linalg.norm(chains[0] - chains[1], axis=1)) * dt / (current.t - previous.t) \
-            if previous is not None else 0.05
-        columns = self._obstacles.columns(chains[0], 2.0 * moved)
+        margin = 2.0 * np.max(np.linalg.norm(chains[0] - chains[1], axis=1)) * dt / (current.t - previous.t) \
+            if previous is not None else None
+        columns = self._obstacles.columns(chains[0], margin)
         par = environment.par.copy()
         par[EP_OBSTACLE_SLOTS] = columns.shape[1]
         return par, environment.fields, np.hstack([cells, columns])

@@ -18,6 +18,7 @@ import numpy as np
 from fem_rod.physics.obstacles import _as3, contact_range, law_parameters, obstacle_index, pair_gaps
 
 MARGIN_FLOOR = 0.02     # in L: the least margin, whatever the speeds
+FIRST_MARGIN = 0.1      # in L: the margin of the first step (no motion known yet)
 MISSED_OBSTACLE = "an obstacle came into contact range that the step's candidate lists did not hold"
 
 
@@ -48,7 +49,7 @@ class BoxObstacles:
         """Candidate columns (n_cells, width) for the cells of the node chain (N, 3): obstacle indices, -1 after."""
         mid = 0.5 * (chain[1:] + chain[:-1])
         half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
-        margin = max(margin, MARGIN_FLOOR)
+        margin = max(FIRST_MARGIN if margin is None else margin, MARGIN_FLOOR)
         reach = self.rod_radius + self.g_cut + half + margin
         self._listed_at = (mid, half, margin)
         offsets, indices = self.index.candidates_csr(mid, reach)
