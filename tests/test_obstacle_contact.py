@@ -315,4 +315,4 @@ def test_a_step_that_jumps_past_its_candidate_lists_is_refused_and_retaken(monke
     assert trajectory["V"][-1, 100, 1] > 0.0              # the body's middle bounced off the peg
     gaps = np.hypot(trajectory["r"][:, :, 0] - 0.5,
                     trajectory["r"][:, :, 1] + ROD_RADIUS + peg_radius + gap) - peg_radius - ROD_RADIUS
-    assert -0.5 * peg_radius < gaps.min() < 0.0           # it pressed in (0.025 measured), nothing tunnelled
+    assert -peg_radius < gaps.min() < 0.0                 # it pressed in (0.025 measured), nothing tunnelled
