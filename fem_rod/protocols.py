@@ -28,6 +28,7 @@ class Measurement:
     gait: Optional[GaitMetrics]
     data: dict                                # the summary: `fem-rod run --json`
     cycle: Optional[np.ndarray] = None        # steady protocol: the converged cycle's state
+    steady: Optional[object] = None           # steady protocol: the SteadyState (for its sensitivities)
 
 
 def measure_run(scene: Scene, solver: str, progress: bool = False, log_steps: bool = False,
@@ -45,7 +46,7 @@ def measure_run(scene: Scene, solver: str, progress: bool = False, log_steps: bo
                     transient_periods=scene.run.periods)
         if steady.message:
             data["message"] = steady.message
-        return Measurement(steady.result, steady.gait, data, steady.state if steady.converged else None)
+        return Measurement(steady.result, steady.gait, data, steady.state if steady.converged else None, steady)
     result = simulate(scene, solver, progress=progress, log_steps=log_steps, checkpoint=checkpoint,
                       checkpoint_interval_s=checkpoint_interval_s)
     gait = None

@@ -32,6 +32,10 @@ def register(sub) -> None:
                      help="finite run from rest, or the periodic steady state (limit cycle by shooting; "
                           "run.periods is then the transient that starts it)")
     add_set_option(run)
+    run.add_argument("--sensitivities", metavar="NAMES",
+                     help="with --protocol steady: comma-separated parameters (--set names, dotted keys of numeric "
+                          "fields, envelope knots actuation.envelope[k]) whose exact derivatives and elasticities "
+                          "at the limit cycle go into the output (docs/sensitivities.md)")
     run.add_argument("--out", type=path_option, help="folder for result.npz and periods.csv (one run per folder)")
     run.add_argument("--overwrite", action="store_true",
                      help="with --out: delete another run's files in the folder first (only fem-rod's own files)")
@@ -71,6 +75,8 @@ def _run(args) -> int:
     for flag in ("overwrite", "restart"):
         if getattr(args, flag) and args.out is None:
             problems.append(f"--{flag} needs --out DIR")
+    if args.sensitivities is not None:
+        problems += _sensitivity_problems(args, scene)
     if problems:
         raise SceneError(problems, "command line")
     if args.out is None:
@@ -108,6 +114,9 @@ def _run_into(args, scene, checkpoint) -> int:
         print(f"fem-rod: interrupted; {saved}", file=sys.stderr)
         return EXIT_INTERRUPTED
     result, gait, data = measured.result, measured.gait, measured.data
+    sensitivity_error = None
+    if args.sensitivities is not None:
+        sensitivity_error = _add_sensitivities(args, scene, measured)
     write_error = None
     if args.out is not None:
         write_error = _write_outputs(args, scene, measured)
@@ -119,7 +128,52 @@ def _run_into(args, scene, checkpoint) -> int:
         print(f"fem-rod: run failed: {result.message}" + (f"; results so far are in {args.out}" if args.out else ""),
               file=sys.stderr)
         return EXIT_SOLVER_FAILED
+    if sensitivity_error is not None:
+        print(f"fem-rod: sensitivities failed: {sensitivity_error}", file=sys.stderr)
+        return EXIT_SOLVER_FAILED
     return 0
+
+
+def _sensitivity_names(args) -> list[str]:
+    return [name.strip() for name in args.sensitivities.split(",") if name.strip()]
+
+
+def _sensitivity_problems(args, scene) -> list[str]:
+    """What is wrong with ``--sensitivities`` (before any solve)."""
+    from fem_rod.scene import SceneError
+    from fem_rod.studies.parameters import resolve_parameters
+
+    problems = []
+    if scene.run.protocol != "steady":
+        problems.append("--sensitivities needs the periodic steady state: add --protocol steady "
+                        "(or run.protocol = \"steady\" in the scene)")
+    if args.solver != "box":
+        problems.append(f"--sensitivities: implemented for --solver box only (not {args.solver!r})")
+    if scene.dim != 2:
+        problems.append(f"--sensitivities: implemented for planar scenes only (dim = {scene.dim})")
+    try:
+        resolve_parameters(_sensitivity_names(args), scene)
+    except SceneError as exc:
+        problems += [f"--sensitivities: {line}" for line in exc.problems]
+    return problems
+
+
+def _add_sensitivities(args, scene, measured) -> str | None:
+    """Put the ``sensitivities`` object into the summary; the reason when they could not be computed."""
+    from fem_rod.studies.sensitivity import SensitivityError, cycle_sensitivities
+
+    data = measured.data
+    data["sensitivities"] = None
+    if measured.steady is None or not measured.steady.converged:
+        return "the limit cycle did not converge"
+    try:
+        sensitivities = cycle_sensitivities(scene, _sensitivity_names(args), args.solver, steady=measured.steady)
+    except SensitivityError as exc:
+        return str(exc)
+    data["sensitivities"] = sensitivities.to_dict()
+    data["sensitivity_cycle_residual"] = sensitivities.cycle_residual
+    data["sensitivity_wall_time_s"] = sensitivities.wall_time_s
+    return None
 
 
 def _write_outputs(args, scene, measured) -> str | None:

@@ -73,6 +73,8 @@ class SteadyState:
     message: str = ""
     history: list = field(default_factory=list)   # residual after each accelerated step
     state: np.ndarray | None = None                # the cycle's state vector: a start for a nearby scene
+    start_time: float = 0.0                        # the time (phase of the forcing) at which ``state`` holds
+    step: float = 0.0                              # the time step of the period map (T over whole steps)
 
 
 class BudgetExhausted(RuntimeError):
@@ -263,7 +265,7 @@ def shoot_cycle(scene: Scene, solver: str = "box", tol: float = 1e-8, max_evalua
     if status == "completed":
         gait = measure_gait(traj, period, periods, scene.run.steady_tol, wave_direction=travel_sign(scene.actuation))
     return SteadyState(result, gait, residual_at_star, transient_residual, converged and status == "completed",
-                       evaluations, message, history, x_star)
+                       evaluations, message, history, x_star, t0, dt)
 
 
 __all__ = ["periodic_steady_state", "shoot_cycle", "SteadyState"]

@@ -46,6 +46,30 @@ class Level:
     r_tail: np.ndarray
 
 
+@dataclass
+class StepInputs:
+    """The arguments of one step's box rows besides the new unknowns (``planar_equations.assemble``):
+    BDF history parts ``∂y/∂t = c0 y + history`` (``c0 = par[P_C0] = a0/Δt``), the muscle moment at
+    the nodes and torque at the midpoints, the parameters; and what the new level's tail needs."""
+
+    t: float
+    dt: float
+    a0: float
+    a1: float
+    a2: float
+    history: np.ndarray
+    strain_history: np.ndarray
+    active: np.ndarray
+    torque: np.ndarray
+    par: np.ndarray
+    r_history: np.ndarray
+
+    @property
+    def rows(self) -> tuple:
+        """``(history, strain_history, active, torque, par)``: the kernels' arguments, in their order."""
+        return self.history, self.strain_history, self.active, self.torque, self.par
+
+
 class PlanarBoxSolver(BoxLevels):
     """Box-method solver of a planar scene (``scene.dim == 2``)."""
 
@@ -123,7 +147,9 @@ class PlanarBoxSolver(BoxLevels):
         return muscle_loads(act, body, self.s, t)[0][:, 2], muscle_loads(act, body, self.s_mid, t)[1][:, 2]
 
     # -- stepping ------------------------------------------------------
-    def try_step(self, t_new: float) -> StepReport:
+    def step_inputs(self, t_new: float) -> StepInputs:
+        """What the box rows of the step to ``t_new`` read besides the new unknowns: the BDF history
+        parts of the current levels, the actuation and the parameters (with ``c0 = a0/Δt``)."""
         current = self._levels[0]
         dt = t_new - current.t
         previous = self._levels[1] if len(self._levels) > 1 else None
@@ -148,27 +174,36 @@ class PlanarBoxSolver(BoxLevels):
         par[eq.P_C0] = c0
         if self._ends_or_loads:
             self._set_ends_and_loads(par, t_new)
+        return StepInputs(t_new, dt, a0, a1, a2, history, strain_history, active, torque, par, r_history)
 
-        guess = self._predictor(dt)
+    def try_step(self, t_new: float) -> StepReport:
+        inputs = self.step_inputs(t_new)
+        guess = self._predictor(inputs.dt)
         numerics = self.scene.numerics
         y_new, status, iterations, residual, newton_step = eq.solve_step(
-            history, strain_history, active, torque, par, guess, numerics.newton_tol, numerics.residual_tol,
-            numerics.newton_max_iter, 1.0 / 64.0)
+            *inputs.rows, guess, numerics.newton_tol, numerics.residual_tol, numerics.newton_max_iter, 1.0 / 64.0)
         report = step_report(status, iterations, residual, newton_step, numerics.newton_max_iter)
         self.newton_iterations += report.iterations
         if not report.converged:
             return report
-        eps = strain_from_tension(y_new[:, T_TAN], strain_history, par[eq.P_COMPLIANCE], par[eq.P_ALPHA_AXIAL], c0)
-        y_rate = c0 * y_new + history
-        eps_rate = c0 * eps + strain_history
-        level = Level(t_new, y_new, eps, y_rate, eps_rate, current.r_tail)
-        level.r_tail = self._tail_position(level, dt, a0, r_history)
-        self._levels = [level, current]
-        self._dt_previous = dt
-        self.time = t_new
+        self.accept_step(y_new, inputs)
         # Velocities, angle and curvature carry the time derivatives; tensions are algebraic.
         report.error = predictor_change(y_new[:, V_TAN:], guess[:, V_TAN:])
         return report
+
+    def accept_step(self, y_new: np.ndarray, inputs: StepInputs) -> None:
+        """Make ``y_new`` (the unknowns at ``inputs.t``) the newest level: its strain, rates and tail."""
+        current = self._levels[0]
+        par, c0, dt = inputs.par, inputs.par[eq.P_C0], inputs.dt
+        eps = strain_from_tension(y_new[:, T_TAN], inputs.strain_history, par[eq.P_COMPLIANCE],
+                                  par[eq.P_ALPHA_AXIAL], c0)
+        y_rate = c0 * y_new + inputs.history
+        eps_rate = c0 * eps + inputs.strain_history
+        level = Level(inputs.t, y_new, eps, y_rate, eps_rate, current.r_tail)
+        level.r_tail = self._tail_position(level, dt, inputs.a0, inputs.r_history)
+        self._levels = [level, current]
+        self._dt_previous = dt
+        self.time = inputs.t
 
     # -- the periodic steady state (fem_rod.studies.steady) ------------
     def cycle_state(self) -> np.ndarray:

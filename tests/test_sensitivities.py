@@ -1,0 +1,140 @@
+"""Exact derivatives of limit-cycle observables (fem_rod.studies.sensitivity, docs/sensitivities.md).
+
+The derivatives are checked against central finite differences of the converged steady state:
+each side's cycle is found by Newton on its own period map from the base cycle (the residual is
+the solver's real period map, so the root does not depend on how the Jacobian was found) to a
+periodicity residual of 1e-13, then measured as the steady protocol measures it. The FD step is 1e-5 of max(|p|, 1): at 1e-3 the
+truncation error of the difference itself is 2e-3 (n_w), at 1e-4 the positive parts of the muscle
+power (sampled in time) still show (2e-2); at 1e-5 every observable agrees to a few 1e-6, and
+the FD round-off (1e-13 / 1e-5, times the cycle's conditioning) is below 1e-6.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from fem_rod.scene import SceneError, load_scene
+from fem_rod.studies.parameters import override_texts, resolve_parameter, resolve_parameters
+from fem_rod.studies.sensitivity import OBSERVABLES, cycle_observables, cycle_sensitivities, refine_cycle
+from fem_rod.studies.steady import periodic_steady_state
+from tests.conftest import SCENES
+
+NOMINAL = SCENES / "nominal.toml"
+COARSE = ["N=21", "dt=0.02", "run.measure_periods=2"]
+PARAMETERS = ["alpha", "Q", "EI", "kappa1", "kappa2", "n_w"]
+FD_STEP = 1e-5
+FD_TOL = 1e-13
+
+
+def _fd_derivatives(scene, steady, name):
+    parameter = resolve_parameter(name, scene)
+    value = parameter.value(scene)
+    h = FD_STEP * max(abs(value), 1.0)
+    sides = []
+    for sign in (1.0, -1.0):
+        shifted = parameter.set(scene, value + sign * h)
+        scale = shifted.period / scene.period   # n_w: the same phase of the forcing on the new clock
+        side = SimpleNamespace(state=steady.state, start_time=steady.start_time * scale, step=steady.step * scale)
+        state, residual = refine_cycle(shifted, side, tol=FD_TOL)
+        assert residual <= FD_TOL
+        sides.append(cycle_observables(shifted, state, side.start_time, side.step))
+    return {k: (sides[0][k] - sides[1][k]) / (2 * h) for k in OBSERVABLES if sides[0][k] is not None}
+
+
+@pytest.fixture(scope="module")
+def nominal_cycle():
+    scene = load_scene(NOMINAL, COARSE)
+    steady = periodic_steady_state(scene)
+    assert steady.converged
+    return scene, steady, cycle_sensitivities(scene, PARAMETERS, steady=steady)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", PARAMETERS)
+def test_box_cycle_derivatives_match_central_differences_of_the_steady_state(nominal_cycle, name):
+    scene, steady, exact = nominal_cycle
+    fd = _fd_derivatives(scene, steady, name)
+    for observable in ("stride", "speed", "efficiency", "shape_ratio", "max_curvature", "curvature_amplitude",
+                       "muscle_power"):
+        assert exact.derivatives[name][observable] == pytest.approx(fd[observable], rel=1e-4), observable
+
+
+def test_the_polished_cycle_is_periodic_to_the_sensitivity_tolerance(nominal_cycle):
+    scene, steady, exact = nominal_cycle
+    assert exact.cycle_residual <= 1e-11 < steady.residual
+    # Newton on the period map and Anderson's shooting (to 1e-10 from the polished cycle) find one cycle
+    state, _ = refine_cycle(scene, steady, tol=1e-13)
+    shot = periodic_steady_state(scene, tol=1e-10, start=state)
+    assert shot.converged
+    assert np.max(np.abs(shot.state - state)) <= 1e-8 * np.max(np.abs(state))
+    # the polished cycle moves the stride by less than the shooting's residual allows
+    assert exact.values["stride"] == pytest.approx(steady.gait.stride, rel=1e-7)
+    assert exact.values["stride"] < 0   # the nominal crawler moves against the wave (MODEL.md §10)
+
+
+def test_elasticities_are_p_over_f_times_the_derivative(nominal_cycle):
+    scene, steady, exact = nominal_cycle
+    out = exact.to_dict()
+    entry = out["alpha"]
+    assert entry["value"] == 0.1
+    assert entry["elasticity_stride"] == pytest.approx(0.1 / exact.values["stride"] * entry["dstride"], rel=1e-12)
+    assert set(out) == set(PARAMETERS)
+    assert all(entry["d" + k] is not None and np.isfinite(entry["d" + k]) for k in ("stride", "efficiency"))
+
+
+def test_parameter_names_follow_set_and_bad_names_are_all_reported():
+    scene = load_scene(NOMINAL, COARSE)
+    assert [p.path for p in resolve_parameters(["alpha", "body.alpha_axial", "ground.eps_v"], scene)] == [
+        ("body", "alpha"), ("body", "alpha_axial"), ("ground", "eps_v")]
+    with pytest.raises(SceneError) as caught:
+        resolve_parameters(["N", "kappa3", "numerics.dt", "alpha", "body.alpha", "body.nothing",
+                            "actuation.envelope[0]"], scene)
+    text = "\n".join(caught.value.problems)
+    assert "'N': not a continuous parameter" in text
+    assert "'kappa3': unknown short name" in text
+    assert "'numerics.dt'" in text and "[numerics] holds no physical parameter" in text
+    assert "names body.alpha again" in text
+    assert "no field body.nothing" in text
+    assert "'actuation.envelope[0]'" in text   # the nominal wave has no envelope
+
+
+def test_override_texts_merge_envelope_knots_into_one_set():
+    scene = load_scene(NOMINAL, COARSE + ["actuation.envelope=[[0.0, 1.0], [1.0, 0.5]]"])
+    texts = override_texts({"Q": 50.0, "envelope[1]": 0.25, "actuation.envelope[0]": 0.75}, scene)
+    assert texts[0] == "Q=50.0"
+    changed = load_scene(NOMINAL, COARSE + texts)
+    assert changed.actuation.envelope == [[0.0, 0.75], [1.0, 0.25]]
+    assert changed.actuation.amplitude == 50.0
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "fem_rod", *args], capture_output=True, text=True, timeout=600)
+
+
+def test_run_prints_sensitivities_in_its_json():
+    done = _cli("run", str(NOMINAL), "--protocol", "steady", "--sensitivities", "alpha,Q", "--json",
+                *[f"--set={s}" for s in COARSE])
+    assert done.returncode == 0, done.stderr
+    data = json.loads(done.stdout)
+    entry = data["sensitivities"]["alpha"]
+    assert {"dstride", "defficiency", "elasticity_stride"} <= set(entry)
+    assert entry["elasticity_stride"] == pytest.approx(0.1 * entry["dstride"] / data["stride"], rel=1e-6)
+    assert data["sensitivity_cycle_residual"] <= 1e-11
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--sensitivities", "alpha"], "needs the periodic steady state"),
+    (["--protocol", "steady", "--sensitivities", "alpha,dt"], "'dt': not a continuous parameter"),
+    (["--protocol", "steady", "--sensitivities", "alpha,body.colour"], "no field body.colour"),
+    (["--protocol", "steady", "--sensitivities", "alpha", "--set", "dim=3"], "planar scenes only"),
+])
+def test_bad_sensitivity_requests_exit_2_before_any_solve(args, message):
+    done = _cli("run", str(NOMINAL), *args)
+    assert done.returncode == 2
+    assert message in done.stderr
+    assert "Traceback" not in done.stderr
