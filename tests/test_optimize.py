@@ -1,0 +1,185 @@
+"""``fem-rod optimize`` (fem_rod.studies.optimize, docs/optimisation.md): bad specs, the history file,
+resume after kill -9 without recomputing, failed evaluations, and the optimisers landing on an
+optimum located by a dense sweep."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from fem_rod.studies.optimize import run_optimization
+from fem_rod.studies.optimize_spec import optimize_spec_from_dict
+from tests.conftest import SCENES
+
+NOMINAL = SCENES / "nominal.toml"
+TINY = {"N": 11, "periods": 2, "run.measure_periods": 1}     # finite runs of ~0.1 s
+
+
+def _spec(tmp_path, **changes):
+    data = {"scene": str(NOMINAL), "output": str(tmp_path / "history.json"), "protocol": "finite",
+            "method": "nelder-mead", "budget": 10, "objective": {"observable": "muscle_power", "sense": "maximize"},
+            "set": dict(TINY), "parameters": {"Q": {"lower": 10.0, "upper": 100.0, "start": 30.0}}}
+    for key, value in changes.items():
+        if value is None:
+            data.pop(key, None)
+        else:
+            data[key] = value
+    return data
+
+
+def _write(tmp_path, data, name="spec.toml"):
+    import tomli_w
+
+    path = tmp_path / name
+    path.write_text(tomli_w.dumps(data))
+    return path
+
+
+def _cli(*args, **options):
+    return subprocess.run([sys.executable, "-m", "fem_rod", *map(str, args)], capture_output=True, text=True,
+                          timeout=600, **options)
+
+
+def _trace(path):
+    """What a history says about each evaluation, without its clock time."""
+    data = json.loads(path.read_text())
+    return [(e["kind"], e["parameters"], e["status"], e["objective"], e["penalised"]) for e in data["evaluations"]]
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"parameters": {"kappa3": {"lower": 0.0, "upper": 1.0}}}, "'kappa3' is not a value of the scene"),
+    ({"parameters": {"Q": {"lower": 100.0, "upper": 10.0}}}, "lower = 100.0 must be below upper = 10.0"),
+    ({"parameters": {"Q": {"lower": float("nan"), "upper": 10.0}}}, "parameters.Q.lower = nan: required, a finite"),
+    ({"objective": {"observable": "colour", "sense": "maximize"}}, "objective.observable = 'colour': not an "
+                                                                    "observable"),
+    ({"method": "l-bfgs-b", "protocol": "steady", "parameters": {"scheme": {"lower": 0.0, "upper": 1.0}}},
+     "parameters.scheme: parameter 'scheme': not a continuous parameter"),
+    ({"method": "l-bfgs-b", "protocol": "finite"}, "needs protocol = 'steady'"),
+    ({"method": "l-bfgs-b", "protocol": "steady", "objective": {"observable": "amplitude_to_wavelength"},
+      "constraints": {"periodicity_residual": {"max": 1.0}}}, "'periodicity_residual': l-bfgs-b needs its derivative"),
+    ({"parameters": {"kappa2": {"lower": -1.0, "upper": 10.0}}}, "parameters.kappa2.lower = -1.0"),  # κ2 > 0
+    ({"parameters": {"Q": {"lower": -1.0, "upper": 10.0, "scale": "log"}}}, "a log scale needs lower > 0"),
+    ({"budget": 0}, "budget = 0"),
+    ({"metod": "cma"}, "unknown key 'metod' in the spec (did you mean 'method'?)"),
+    ({"constraints": {"max_curvature": {"below": 2.0}}}, "must be a table with max and/or min"),
+])
+def test_bad_specs_exit_2_before_anything_runs(tmp_path, changes, message):
+    spec = _write(tmp_path, _spec(tmp_path, **changes))
+    done = _cli("optimize", spec)
+    assert done.returncode == 2, done.stderr
+    assert message in done.stderr
+    assert "Traceback" not in done.stderr
+    assert not (tmp_path / "history.json").exists()
+
+
+def test_a_history_of_another_optimisation_is_refused(tmp_path):
+    first = _spec(tmp_path, budget=2)
+    run_optimization(optimize_spec_from_dict(first, tmp_path), tmp_path / "history.json", progress=False, plots=False)
+    spec = _write(tmp_path, _spec(tmp_path, budget=2, objective={"observable": "stride", "sense": "minimize"}))
+    done = _cli("optimize", spec)
+    assert done.returncode == 2
+    assert "was written by a different optimisation (it differs in objective, sense)" in done.stderr
+
+
+def test_history_resume_without_recomputing_and_outputs(tmp_path):
+    data = _spec(tmp_path, budget=6)
+    spec = optimize_spec_from_dict(data, tmp_path)
+    report = run_optimization(spec, tmp_path / "history.json", progress=False)
+    assert report.computed == len(report.history.evaluations) >= 5
+    first = _trace(tmp_path / "history.json")
+    again = run_optimization(spec, tmp_path / "history.json", progress=False)
+    assert again.computed == 0 and again.reused == again.asked == report.asked
+    assert _trace(tmp_path / "history.json") == first
+    stored = json.loads((tmp_path / "history.json").read_text())
+    best = stored["evaluations"][stored["best"]]
+    assert best["objective"] == max(e[3] for e in first if e[2] == "completed")
+    assert stored["parameters"] == ["Q"] and stored["objective"] == "muscle_power"
+    toml = (tmp_path / "history.best.toml").read_text()
+    assert f"amplitude = {best['parameters']['Q']!r}" in toml
+    assert (tmp_path / "history.convergence.png").stat().st_size > 1000
+
+
+def test_failed_evaluations_are_recorded_not_fatal(tmp_path):
+    # Newton gets 5 iterations and no halving: Q~ = 1 converges, Q~ >= 30 does not.
+    fixed = dict(TINY, **{"numerics.newton_max_iter": 5, "numerics.max_halvings": 0})
+    data = _spec(tmp_path, budget=8, set=fixed, method="cma", seed=2, options={"popsize": 4, "sigma0": 0.5},
+                 parameters={"Q": {"lower": 1.0, "upper": 100.0, "start": 10.0, "scale": "log"},
+                             "kappa2": {"lower": 5.0, "upper": 10.0}})
+    done = _cli("optimize", _write(tmp_path, data), "--no-plots")
+    assert done.returncode == 0, done.stderr
+    evaluations = json.loads((tmp_path / "history.json").read_text())["evaluations"]
+    statuses = {e["status"] for e in evaluations}
+    assert statuses == {"completed", "failed"}
+    failed = next(e for e in evaluations if e["status"] == "failed")
+    assert failed["objective"] is None and "failed" in failed["message"]
+    assert "best: muscle_power" in done.stdout
+
+
+@pytest.mark.slow
+def test_resume_after_kill_9_gives_the_same_history(tmp_path):
+    data = _spec(tmp_path, budget=14, method="cma", seed=7, options={"popsize": 4},
+                 parameters={"Q": {"lower": 10.0, "upper": 100.0}, "kappa2": {"lower": 4.0, "upper": 12.0}})
+    reference = tmp_path / "reference.json"
+    run_optimization(optimize_spec_from_dict(data, tmp_path), reference, progress=False, plots=False)
+    spec = _write(tmp_path, data)
+    history = tmp_path / "history.json"
+    process = subprocess.Popen([sys.executable, "-m", "fem_rod", "optimize", str(spec), "--workers", "1",
+                                "--no-plots", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if history.exists() and len(json.loads(history.read_text())["evaluations"]) >= 5:
+            break
+        time.sleep(0.05)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    partial = len(json.loads(history.read_text())["evaluations"])
+    assert 5 <= partial < len(_trace(reference))
+    done = _cli("optimize", spec, "--workers", "1", "--no-plots")
+    assert done.returncode == 0, done.stderr
+    assert f"from the history" in done.stdout
+    assert _trace(history) == _trace(reference)
+
+
+# -- the optimisers find a known optimum ------------------------------------------------
+# Stride of the nominal crawler's limit cycle against n_w near 1 (N = 21): a smooth valley with
+# its minimum (the fastest backward crawl) near n_w = 1.004, located by a dense sweep.
+VALLEY = {"N": 21, "run.measure_periods": 1}
+VALLEY_RANGE = (0.985, 1.02)
+
+
+@pytest.fixture(scope="module")
+def valley_minimum():
+    from fem_rod.protocols import measure_run
+    from fem_rod.scene import load_scene
+
+    grid = np.linspace(*VALLEY_RANGE, 15)
+    strides = [measure_run(load_scene(NOMINAL, [f"{k}={v}" for k, v in VALLEY.items()] +
+                                      ['protocol="steady"', f"n_w={n}"]), "box").data["stride"] for n in grid]
+    best = int(np.argmin(strides))
+    assert 0 < best < grid.size - 1           # an interior minimum
+    return grid[best], grid[1] - grid[0], min(strides)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["nelder-mead", "l-bfgs-b", "cma"])
+def test_optimisers_land_on_the_swept_minimum(tmp_path, valley_minimum, method):
+    where, resolution, lowest = valley_minimum
+    parameters = {"n_w": {"lower": VALLEY_RANGE[0], "upper": VALLEY_RANGE[1], "start": 0.99}}
+    options = {}
+    if method == "cma":   # CMA-ES needs two parameters: Q~ barely moves the stride here
+        parameters["Q"] = {"lower": 60.0, "upper": 70.0, "start": 66.0}
+        options = {"popsize": 4, "sigma0": 0.3}
+    data = _spec(tmp_path, method=method, protocol="steady", budget=24 if method != "cma" else 32, seed=5,
+                 objective={"observable": "stride", "sense": "minimize"}, set=dict(VALLEY), parameters=parameters,
+                 options=options)
+    report = run_optimization(optimize_spec_from_dict(data, tmp_path), tmp_path / "history.json", progress=False,
+                              plots=False)
+    best = report.history.best()
+    assert abs(best.parameters["n_w"] - where) <= resolution
+    assert best.objective <= lowest + 1e-3
