@@ -236,10 +236,32 @@ def sensitivity_triples(datasets: dict) -> dict:
     return triples
 
 
-def plot_sensitivity(datasets: dict, path: Path) -> Path:
+def region_elasticities(overrides=(), solver: str = "box") -> dict:
+    """``{region: {parameter: p/λ · dλ/dp}}``: the exact elasticities of the signed stride at each region's
+    limit cycle (:mod:`fem_rod.studies.sensitivity`) for κ2, Q~, EI~; NaN where the cycle or its
+    derivatives could not be computed."""
+    from fem_rod.studies.sensitivity import SensitivityError, cycle_sensitivities
+
+    out = {}
+    for region in REGIONS:
+        try:
+            result = cycle_sensitivities(region_scene(region, "steady", overrides), list(SENSITIVITY), solver)
+            out[region.label] = {name: _nan_if_none(result.elasticity(name, "stride")) for name in SENSITIVITY}
+        except SensitivityError:
+            out[region.label] = {name: np.nan for name in SENSITIVITY}
+    return out
+
+
+def _nan_if_none(value):
+    return np.nan if value is None else float(value)
+
+
+def plot_sensitivity(datasets: dict, path: Path, elasticities: Optional[dict] = None) -> Path:
     """Bars: relative stride change for -50 % and +50 % in κ2, Q~, EI~, per region and protocol.
 
-    ``datasets[parameter]`` is the sweep file ``sensitivity_<parameter>.nc``.
+    ``datasets[parameter]`` is the sweep file ``sensitivity_<parameter>.nc``. ``elasticities``
+    (:func:`region_elasticities`) adds, on the steady protocol's panel, the exact linear
+    prediction ``±0.5 · elasticity`` of each bar as a black diamond.
     """
     plt = _pyplot()
     results = sensitivity_triples(datasets)
@@ -256,6 +278,10 @@ def plot_sensitivity(datasets: dict, path: Path) -> Path:
                     change = (value - mid) / abs(mid) if mid else np.nan
                     ax.bar(x, change, width=0.1, color=colours[name], hatch=hatch, edgecolor="k", lw=0.4,
                            label=f"{SENSITIVITY[name]} {'-50 %' if offset < 0 else '+50 %'}" if r == 0 else None)
+                    if elasticities is not None and protocol == "steady":
+                        linear = np.sign(offset) * 0.5 * elasticities[region.label][name]
+                        ax.plot(x, linear, "kD", ms=3.5,
+                                label="exact elasticity × ±0.5" if r == 0 and p == 0 and offset > 0 else None)
         ax.axhline(0.0, color="k", lw=0.6)
         ax.set_xticks(range(len(REGIONS)), [f"({g.label}) α~={g.alpha:g}, κ1={g.kappa1:g}" for g in REGIONS],
                       fontsize=7)
