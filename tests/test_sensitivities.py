@@ -27,48 +27,82 @@ from tests.conftest import SCENES
 NOMINAL = SCENES / "nominal.toml"
 COARSE = ["N=21", "dt=0.02", "run.measure_periods=2"]
 PARAMETERS = ["alpha", "Q", "EI", "kappa1", "kappa2", "n_w"]
-FD_STEP = 1e-5
-FD_TOL = 1e-13
+FD_STEP = {"box": 1e-5, "fem": 1e-6}   # relative; the FEM's thrust has kinks (positive parts) 1e-5 apart
+FD_TOL = {"box": 1e-13, "fem": 1e-11}   # the FEM period map's floor is ~4e-13 (SNES's stopping test)
+BOX_FEM_REL = 0.02   # at N = 21 (the strides themselves differ by 0.75 %)
 
 
-def _fd_derivatives(scene, steady, name):
+def _fd_derivatives(scene, exact, name, solver="box"):
+    """Central differences of the observables of the steady state: each side's cycle by a chord
+    iteration on its own period map (the base cycle's monodromy as the matrix) to FD_TOL."""
     parameter = resolve_parameter(name, scene)
     value = parameter.value(scene)
-    h = FD_STEP * max(abs(value), 1.0)
+    h = FD_STEP[solver] * max(abs(value), 1.0)
     sides = []
     for sign in (1.0, -1.0):
         shifted = parameter.set(scene, value + sign * h)
         scale = shifted.period / scene.period   # n_w: the same phase of the forcing on the new clock
-        side = SimpleNamespace(state=steady.state, start_time=steady.start_time * scale, step=steady.step * scale)
-        state, residual = refine_cycle(shifted, side, tol=FD_TOL)
-        assert residual <= FD_TOL
-        sides.append(cycle_observables(shifted, state, side.start_time, side.step))
+        side = SimpleNamespace(state=exact.state, start_time=exact.start_time * scale, step=exact.step * scale)
+        tol = FD_TOL[solver]
+        state, residual = refine_cycle(shifted, side, solver, tol=tol, monodromy=exact.monodromy)
+        assert residual <= tol
+        sides.append(cycle_observables(shifted, state, side.start_time, side.step, solver))
     return {k: (sides[0][k] - sides[1][k]) / (2 * h) for k in OBSERVABLES if sides[0][k] is not None}
+
+
+def _cycle(solver, tol=1e-8):
+    scene = load_scene(NOMINAL, COARSE)
+    steady = periodic_steady_state(scene, solver, tol=tol)
+    assert steady.converged
+    return scene, steady, cycle_sensitivities(scene, PARAMETERS, solver, steady=steady)
 
 
 @pytest.fixture(scope="module")
 def nominal_cycle():
-    scene = load_scene(NOMINAL, COARSE)
-    steady = periodic_steady_state(scene)
-    assert steady.converged
-    return scene, steady, cycle_sensitivities(scene, PARAMETERS, steady=steady)
+    return _cycle("box")
+
+
+@pytest.fixture(scope="module")
+def fem_cycle():
+    return _cycle("fem", tol=1e-6)   # the FEM shooting is slow at kappa1 = 0; Newton polishes the rest
+
+
+CHECKED = ("stride", "speed", "efficiency", "shape_ratio", "max_curvature", "curvature_amplitude", "muscle_power")
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", PARAMETERS)
 def test_box_cycle_derivatives_match_central_differences_of_the_steady_state(nominal_cycle, name):
     scene, steady, exact = nominal_cycle
-    fd = _fd_derivatives(scene, steady, name)
-    for observable in ("stride", "speed", "efficiency", "shape_ratio", "max_curvature", "curvature_amplitude",
-                       "muscle_power"):
+    fd = _fd_derivatives(scene, exact, name)
+    for observable in CHECKED:
         assert exact.derivatives[name][observable] == pytest.approx(fd[observable], rel=1e-4), observable
+
+
+@pytest.mark.fem
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.compat) if n == "alpha" else n
+                                  for n in PARAMETERS])
+def test_fem_cycle_derivatives_match_central_differences_of_the_steady_state(fem_cycle, name):
+    scene, steady, exact = fem_cycle
+    fd = _fd_derivatives(scene, exact, name, "fem")
+    for observable in CHECKED:
+        assert exact.derivatives[name][observable] == pytest.approx(fd[observable], rel=1e-4), observable
+
+
+@pytest.mark.fem
+@pytest.mark.slow
+def test_box_and_fem_cycle_derivatives_agree(nominal_cycle, fem_cycle):
+    box, fem = nominal_cycle[2], fem_cycle[2]
+    for name in PARAMETERS:
+        assert fem.derivatives[name]["stride"] == pytest.approx(box.derivatives[name]["stride"], rel=BOX_FEM_REL), name
 
 
 def test_the_polished_cycle_is_periodic_to_the_sensitivity_tolerance(nominal_cycle):
     scene, steady, exact = nominal_cycle
     assert exact.cycle_residual <= 1e-11 < steady.residual
     # Newton on the period map and Anderson's shooting (to 1e-10 from the polished cycle) find one cycle
-    state, _ = refine_cycle(scene, steady, tol=1e-13)
+    state, _ = refine_cycle(scene, steady, tol=FD_TOL["box"])
     shot = periodic_steady_state(scene, tol=1e-10, start=state)
     assert shot.converged
     assert np.max(np.abs(shot.state - state)) <= 1e-8 * np.max(np.abs(state))

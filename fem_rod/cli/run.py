@@ -147,8 +147,6 @@ def _sensitivity_problems(args, scene) -> list[str]:
     if scene.run.protocol != "steady":
         problems.append("--sensitivities needs the periodic steady state: add --protocol steady "
                         "(or run.protocol = \"steady\" in the scene)")
-    if args.solver != "box":
-        problems.append(f"--sensitivities: implemented for --solver box only (not {args.solver!r})")
     if scene.dim != 2:
         problems.append(f"--sensitivities: implemented for planar scenes only (dim = {scene.dim})")
     try:

@@ -129,6 +129,7 @@ class FemStepping:
     def _compile(self, residual) -> None:
         """The residual, its Jacobian ``ufl.derivative(F, u)``, both compiled."""
         jacobian = ufl.derivative(residual, self.u, ufl.TrialFunction(self.W))
+        self._residual_ufl = residual   # its derivatives w.r.t. the histories: fem_rod.solvers.fem.tangent
         self._residual_form = compat.compile_form(residual)
         self._jacobian_form = compat.compile_form(jacobian)
 
