@@ -36,8 +36,8 @@ once, naming the field and what is allowed, as the sweep spec does)::
 
 The optimisers work in the unit box ``u ∈ [0, 1]^n``: ``p = lower + u (upper - lower)`` (linear)
 or ``p = lower (upper/lower)^u`` (log). A gradient method (``l-bfgs-b``) needs continuous
-parameters of the limit cycle (:mod:`fem_rod.studies.parameters`), the steady protocol and the
-box solver, and an objective and constraints that :mod:`fem_rod.studies.sensitivity` differentiates.
+parameters of the limit cycle (:mod:`fem_rod.studies.parameters`) and the steady protocol (box
+or FEM solver), and an objective and constraints that :mod:`fem_rod.studies.sensitivity` differentiates.
 """
 from __future__ import annotations
 
@@ -247,8 +247,6 @@ def optimize_spec_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".",
         parameters.append(parameter)
     if protocol != "steady" and method in GRADIENT_METHODS:
         problems.append(f"method = {method!r}: gradients are those of the limit cycle; needs protocol = 'steady'")
-    if solver != "box" and method in GRADIENT_METHODS:
-        problems.append(f"method = {method!r}: the sensitivities are implemented for solver = 'box' only")
     if method in GRADIENT_METHODS:
         for observable in [data["objective"]["observable"], *data.get("constraints", {})]:
             if observable not in DIFFERENTIABLE:
