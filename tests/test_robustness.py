@@ -180,8 +180,8 @@ def test_the_same_run_again_replaces_its_results(tmp_path):
     assert done.returncode == 0 and read_result(out / "result.npz")[2]["metrics"]["stride"] == first
 
 
-def _interrupt(args, after_steps: int = 20):
-    """Start ``fem-rod ARGS --log-steps``, send Ctrl-C (SIGINT) once it has taken ``after_steps`` steps
+def _interrupt(args, after_steps: int = 20, signum=signal.SIGINT):
+    """Start ``fem-rod ARGS --log-steps``, send Ctrl-C (``signum``) once it has taken ``after_steps`` steps
     (on a fresh machine the first run compiles for a while first); (returncode, stderr without the
     per-step lines)."""
     process = subprocess.Popen([sys.executable, "-m", "fem_rod", *map(str, args), "--log-steps"],
@@ -196,7 +196,7 @@ def _interrupt(args, after_steps: int = 20):
         else:
             kept.append(line)
     assert process.poll() is None, "the run ended before it could be interrupted: " + "".join(kept)
-    process.send_signal(signal.SIGINT)
+    process.send_signal(signum)
     _, rest = process.communicate(timeout=120)
     kept += [line for line in rest.splitlines(keepends=True) if not line.startswith("t = ")]
     return process.returncode, "".join(kept)
@@ -471,10 +471,11 @@ def test_kill_9_of_a_parallel_sweep_leaves_no_worker_or_resource_tracker(tmp_pat
 
 
 @pytest.mark.slow
-def test_ctrl_c_on_run_saves_where_it_stopped_and_the_rerun_resumes(tmp_path):
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_on_run_saves_where_it_stopped_and_the_rerun_resumes(tmp_path, signum):
     out = tmp_path / "run"
     args = ["run", NOMINAL, "--quiet", "--periods", "400", "--set", "N=11", "--out", out]
-    code, err = _interrupt(args)
+    code, err = _interrupt(args, signum=signum)
     assert code == 130 and err.count("\n") == 1
     assert "interrupted at t = " in err and "run the same command again to resume" in err
     assert str(out / "checkpoint.npz") in err and not (out / "result.npz").exists()
@@ -591,6 +592,29 @@ def test_every_json_output_is_strict_json(tmp_path):
     assert study.returncode == 0
     rows = strict_json((tmp_path / "study" / "convergence.json").read_text())
     assert rows and all("order" in row for row in rows)
+
+
+@pytest.mark.slow
+def test_a_damaged_convergence_run_file_is_reported_and_run_again(tmp_path):
+    """The convergence study's per-level cache goes through the guarded read: a truncated, binary or
+    foreign file is named on stderr and that level alone is computed again, to the same table."""
+    args = ["convergence", NOMINAL, "--solver", "box", "--schemes", "bdf2", "--periods", "1", "--nodes", "11,13,15",
+            "--steps-per-period", "10,12,14", "--quiet", "--out", tmp_path / "study"]
+    assert fem_rod(*args).returncode == 0
+    clean = strict_json((tmp_path / "study" / "convergence.json").read_text())
+    runs = sorted((tmp_path / "study" / "runs").glob("*.json"))
+    damaged = {runs[0]: runs[0].read_text()[:20], runs[1]: "\x00\x01binary", runs[2]: '{"not": "a level"}'}
+    for path, text in damaged.items():
+        path.write_text(text)
+    again = fem_rod(*args)
+    assert again.returncode == 0 and "Traceback" not in again.stderr
+    for path in damaged:
+        assert f"{path}: " in again.stderr and strict_json(path.read_text()) != {"not": "a level"}
+    assert again.stderr.count("running this level again") == 3
+    def without_wall_times(rows):
+        return [{key: value for key, value in row.items() if key != "wall_time_s"} for row in rows]
+    assert without_wall_times(strict_json((tmp_path / "study" / "convergence.json").read_text())) == \
+        without_wall_times(clean)
 
 
 @pytest.mark.slow

@@ -150,7 +150,8 @@ def scene_problems(scene: Scene) -> list[str]:
     init = scene.initial
     if init.shape == "natural" and init.mode > 0:
         problems.append("initial.mode: a free–free mode profile needs initial.shape = 'straight'")
-    if scene.loads.gravity is not None and scene.ground is not None:
+    contact = scene.environment is not None and scene.environment.contact is not None   # N from contact
+    if scene.loads.gravity is not None and scene.ground is not None and not contact:
         problems.append("loads.gravity: the ground already carries the weight (κ2 holds g); "
                         "gravity needs a scene without [ground]")
     if static:
@@ -175,7 +176,9 @@ def scene_problems(scene: Scene) -> list[str]:
             problems += _planar_end_problems(field_name, end)
     if scene.dim == 2 and scene.loads.gravity is not None and scene.loads.gravity[2] != 0.0:
         problems.append("loads.gravity: a planar scene (dim = 2) moves in the x–y plane; gz must be 0")
-    return problems
+    from fem_rod.scene.environment import environment_problems
+
+    return problems + environment_problems(scene)
 
 
 def _planar_end_problems(field_name: str, end) -> list[str]:

@@ -107,6 +107,10 @@ def linearisation_of(solver: str, scene: Scene):
     if scene.dim != 2:
         raise UnsupportedScene([f"sensitivities need the periodic steady state, which is implemented for planar "
                                 f"scenes only (dim = {scene.dim})"], "scene")
+    if getattr(scene, "environment", None) is not None:
+        raise UnsupportedScene(["sensitivities: scenes with an [environment] table are not linearised yet (the "
+                                "environment reads the cells' position history, which the tangent does not carry)"],
+                               "scene")
     if solver == "box":
         from fem_rod.solvers.box.tangent import PlanarBoxLinearisation
 

@@ -63,6 +63,7 @@ class StepInputs:
     torque: np.ndarray
     par: np.ndarray
     r_history: np.ndarray
+    environment: tuple = ()   # the rows' environment arguments (BoxLevels._environment_arguments), or ()
 
     @property
     def rows(self) -> tuple:
@@ -174,14 +175,17 @@ class PlanarBoxSolver(BoxLevels):
         par[eq.P_C0] = c0
         if self._ends_or_loads:
             self._set_ends_and_loads(par, t_new)
-        return StepInputs(t_new, dt, a0, a1, a2, history, strain_history, active, torque, par, r_history)
+        environment = self._environment_arguments((a1, a2), dt, current, previous)
+        return StepInputs(t_new, dt, a0, a1, a2, history, strain_history, active, torque, par, r_history,
+                          environment)
 
     def try_step(self, t_new: float) -> StepReport:
         inputs = self.step_inputs(t_new)
         guess = self._predictor(inputs.dt)
         numerics = self.scene.numerics
         y_new, status, iterations, residual, newton_step = eq.solve_step(
-            *inputs.rows, guess, numerics.newton_tol, numerics.residual_tol, numerics.newton_max_iter, 1.0 / 64.0)
+            *inputs.rows, guess, numerics.newton_tol, numerics.residual_tol, numerics.newton_max_iter, 1.0 / 64.0,
+            *inputs.environment)
         report = step_report(status, iterations, residual, newton_step, numerics.newton_max_iter)
         self.newton_iterations += report.iterations
         if not report.converged:
