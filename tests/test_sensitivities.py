@@ -29,7 +29,6 @@ COARSE = ["N=21", "dt=0.02", "run.measure_periods=2"]
 PARAMETERS = ["alpha", "Q", "EI", "kappa1", "kappa2", "n_w"]
 FD_STEP = {"box": 1e-5, "fem": 1e-6}   # relative; the FEM's thrust has kinks (positive parts) 1e-5 apart
 FD_TOL = {"box": 1e-13, "fem": 1e-11}   # the FEM period map's floor is ~4e-13 (SNES's stopping test)
-BOX_FEM_REL = 0.02   # at N = 21 (the strides themselves differ by 0.75 %)
 
 
 def _fd_derivatives(scene, exact, name, solver="box"):
@@ -92,10 +91,14 @@ def test_fem_cycle_derivatives_match_central_differences_of_the_steady_state(fem
 
 @pytest.mark.fem
 @pytest.mark.slow
-def test_box_and_fem_cycle_derivatives_agree(nominal_cycle, fem_cycle):
-    box, fem = nominal_cycle[2], fem_cycle[2]
+def test_box_and_fem_cycle_derivatives_agree_to_one_percent():
+    # N = 41: the two discretisations' strides differ by 0.2 %, their derivatives by < 1 % (at N = 21: 1.8 %)
+    scene = load_scene(NOMINAL, ["N=41", "dt=0.02", "run.measure_periods=2"])
+    box, fem = (cycle_sensitivities(scene, PARAMETERS, solver,
+                                    steady=periodic_steady_state(scene, solver, tol=1e-6 if solver == "fem" else 1e-8))
+                for solver in ("box", "fem"))
     for name in PARAMETERS:
-        assert fem.derivatives[name]["stride"] == pytest.approx(box.derivatives[name]["stride"], rel=BOX_FEM_REL), name
+        assert fem.derivatives[name]["stride"] == pytest.approx(box.derivatives[name]["stride"], rel=0.01), name
 
 
 def test_the_polished_cycle_is_periodic_to_the_sensitivity_tolerance(nominal_cycle):
