@@ -2,7 +2,8 @@
 
 The limit cycle is the fixed point ``x* = N(Φ(x*; p))`` of the period map ``Φ`` (the solver's
 steps over one forcing period, :mod:`fem_rod.studies.steady`) followed by the normalisation
-``N`` (the rigid rotation removed; linear, ``P = N'``). The implicit function theorem gives
+``N`` (the rigid motion removed; ``P = N'``: linear for the box state, a rotation for the FEM's).
+The implicit function theorem gives
 
     (I - P Φ_x) dx*/dp = P Φ_p,
 
@@ -13,7 +14,8 @@ periods from ``x*``, :func:`fem_rod.observables.gait.measure_gait`) has
 
 which is the derivative of ``f`` along the trajectory's tangent started at ``dx*/dp``.
 
-How each piece is computed (one solver family, :class:`fem_rod.solvers.box.tangent.PlanarBoxLinearisation`):
+How each piece is computed (per solver family: :class:`fem_rod.solvers.box.tangent.PlanarBoxLinearisation`,
+:class:`fem_rod.solvers.fem.tangent.FemPlanarLinearisation`):
 
 * ``P Φ_x`` (the monodromy matrix): tangent-linear through one period of converged steps,
   every column at once, with each step's Jacobian factorised once (exact up to round-off).
@@ -24,9 +26,11 @@ How each piece is computed (one solver family, :class:`fem_rod.solvers.box.tange
   as their level. The shadows' observables, differenced centrally, are ``df/dp`` to
   ``O(σ²)`` (``σ = 1e-6`` relative).
 * A family whose rows are nonlinear in the history (the FEM: the friction reads the velocity
-  ``a0 u + h``) sets ``mirror_parameters``: for ``P Φ_p`` its shadows then hold the base's own
-  levels each step, their rows' difference is ``F_p`` alone, and the history's part goes through
-  the exact ``K`` of the monodromy (``step.propagate(..., source=F_p)``). Letting the shadows
+  ``a0 u + h``) sets ``mirror_parameters``: its shadows then hold the base's own levels each
+  step, their rows' difference is ``F_p`` alone (and their accepted levels give the levels'
+  explicit ``∂/∂p``), and the history's part goes through the exact ``K`` of the monodromy
+  (``step.propagate(..., source=F_p)``); along the observables' window the shadows are set to
+  the base levels ``± σ δx`` at each recorded step and sampled. Letting the shadows
   carry ``σ δx`` there instead costs ``O(σ² |δx|³ / ε_v²)`` — 5e-6 at σ = 1e-6 for κ1, which
   ``(I - PΦ_x)⁻¹`` amplifies along the slow drift at κ1 = 0 to 6e-4 in the stride's derivative.
 
