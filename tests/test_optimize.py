@@ -183,3 +183,20 @@ def test_optimisers_land_on_the_swept_minimum(tmp_path, valley_minimum, method):
     best = report.history.best()
     assert abs(best.parameters["n_w"] - where) <= resolution
     assert best.objective <= lowest + 1e-3
+
+
+def test_unit_box_maps_and_constraint_slopes_are_consistent():
+    from fem_rod.studies.optimize_spec import Constraint, Parameter
+
+    log = Parameter("Q", 20.0, 120.0, "log", 66.0)
+    linear = Parameter("n_w", 0.6, 1.6, "linear", 1.0)
+    for p in (log, linear):
+        assert p.value(0.0) == pytest.approx(p.lower) and p.value(1.0) == pytest.approx(p.upper)
+        assert p.value(p.unit(p.start)) == pytest.approx(p.start, rel=1e-14)
+        u, h = 0.37, 1e-6
+        assert p.slope(u) == pytest.approx((p.value(u + h) - p.value(u - h)) / (2 * h), rel=1e-8)
+    assert log.value(0.5) == pytest.approx(np.sqrt(20.0 * 120.0))
+    bound = Constraint("muscle_power", max=40.0, min=10.0)
+    assert bound.violation(30.0) == 0.0 and bound.violation(44.0) == pytest.approx(0.1)
+    assert bound.violation(5.0) == pytest.approx(0.5) and bound.violation(float("nan")) == float("inf")
+    assert bound.violation_slope(44.0) == pytest.approx(1 / 40.0) and bound.violation_slope(5.0) == pytest.approx(-0.1)
