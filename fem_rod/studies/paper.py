@@ -261,7 +261,7 @@ def plot_sensitivity(datasets: dict, path: Path, elasticities: Optional[dict] = 
 
     ``datasets[parameter]`` is the sweep file ``sensitivity_<parameter>.nc``. ``elasticities``
     (:func:`region_elasticities`) adds, on the steady protocol's panel, the exact linear
-    prediction ``±0.5 · elasticity`` of each bar as a black diamond.
+    prediction ``±0.5 · elasticity · sign(λ)`` of each bar as a black diamond.
     """
     plt = _pyplot()
     results = sensitivity_triples(datasets)
@@ -279,9 +279,10 @@ def plot_sensitivity(datasets: dict, path: Path, elasticities: Optional[dict] = 
                     ax.bar(x, change, width=0.1, color=colours[name], hatch=hatch, edgecolor="k", lw=0.4,
                            label=f"{SENSITIVITY[name]} {'-50 %' if offset < 0 else '+50 %'}" if r == 0 else None)
                     if elasticities is not None and protocol == "steady":
-                        linear = np.sign(offset) * 0.5 * elasticities[region.label][name]
+                        # (λ' - λ)/|λ| to first order: ±0.5 · elasticity · sign(λ)
+                        linear = np.sign(offset) * 0.5 * elasticities[region.label][name] * np.sign(mid)
                         ax.plot(x, linear, "kD", ms=3.5,
-                                label="exact elasticity × ±0.5" if r == 0 and p == 0 and offset > 0 else None)
+                                label="exact elasticity: linear prediction" if r == 0 and p == 0 and offset > 0 else None)
         ax.axhline(0.0, color="k", lw=0.6)
         ax.set_xticks(range(len(REGIONS)), [f"({g.label}) α~={g.alpha:g}, κ1={g.kappa1:g}" for g in REGIONS],
                       fontsize=7)
