@@ -200,3 +200,14 @@ def test_unit_box_maps_and_constraint_slopes_are_consistent():
     assert bound.violation(30.0) == 0.0 and bound.violation(44.0) == pytest.approx(0.1)
     assert bound.violation(5.0) == pytest.approx(0.5) and bound.violation(float("nan")) == float("inf")
     assert bound.violation_slope(44.0) == pytest.approx(1 / 40.0) and bound.violation_slope(5.0) == pytest.approx(-0.1)
+
+
+@pytest.mark.slow
+def test_a_cma_generation_runs_on_local_processes_as_it_runs_serially(tmp_path):
+    data = _spec(tmp_path, budget=4, method="cma", seed=11, options={"popsize": 4},
+                 parameters={"Q": {"lower": 10.0, "upper": 100.0}, "kappa2": {"lower": 4.0, "upper": 12.0}})
+    spec = optimize_spec_from_dict(data, tmp_path)
+    serial = run_optimization(spec, tmp_path / "serial.json", progress=False, plots=False)
+    parallel = run_optimization(spec, tmp_path / "parallel.json", workers=2, progress=False, plots=False)
+    assert parallel.computed == serial.computed == 4
+    assert sorted(map(repr, _trace(tmp_path / "parallel.json"))) == sorted(map(repr, _trace(tmp_path / "serial.json")))
