@@ -14,7 +14,7 @@ setup:
 	@bash scripts/bootstrap.sh
 
 # Compile the numba kernels and the FEM forms of every demo scene, so that the first run of any
-# of them is fast (caches: __pycache__ beside the sources, and ~/.cache/fenics).
+# of them is fast (caches: ~/.cache/fem_rod/numba and ~/.cache/fenics).
 warm: setup
 	$(VENV)/bin/fem-rod warm demos/scenes/*.toml
 

@@ -1,8 +1,8 @@
 """Compile what a first run would compile: the numba kernels of the box solvers and the FEM forms.
 
 Both just-in-time compilers keep what they build on disk, so a later process starts
-fast: numba writes its kernels into ``__pycache__`` beside the sources (``NUMBA_CACHE_DIR``
-moves them), FFCx writes the FEM forms into ``$XDG_CACHE_HOME/fenics`` (``~/.cache/fenics``).
+fast: numba writes its kernels into ``~/.cache/fem_rod/numba/<fingerprint of the kernel
+sources>`` (:mod:`fem_rod.kernel_cache`), FFCx writes the FEM forms into ``$XDG_CACHE_HOME/fenics`` (``~/.cache/fenics``).
 :func:`warm` builds every solver a list of scenes needs and takes one step with it, each
 scene in a fresh worker process (two at a time: FFCx and the C compiler are single-threaded),
 so that ``make demo``/``make test`` set-up leaves the first run of any demo scene compiled.

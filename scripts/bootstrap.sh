@@ -77,12 +77,13 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ scripts/bootstrap.s
 fi
 
 
-# Compile the box solver's numba kernels (about 25 s of one core; cached in __pycache__ beside the
-# sources) while the other venv is still installing: the first run, or the first test, then loads them.
-if [ ! -f "$VENV/.numba-warm" ] || [ "$stamp" -nt "$VENV/.numba-warm" ]; then
+# Compile the box solver's numba kernels (about 25 s of one core; cached in ~/.cache/fem_rod/numba,
+# one folder per version of the kernel sources: fem_rod/kernel_cache.py) while the other venv is still installing: the first run, or the first test, then loads them.
+kernels=$("$VENV/bin/python" -c "from fem_rod.kernel_cache import cache_dir; print(cache_dir())")
+if [ "$(cat "$VENV/.numba-warm" 2>/dev/null)" != "$kernels" ]; then
     echo "bootstrap: compiling the box solver's kernels (numba)"
     "$VENV/bin/fem-rod" warm demos/scenes/nominal.toml demos/scenes/tumbling_rod_3d.toml --solvers box --workers 1 \
-        && touch "$VENV/.numba-warm"
+        && echo "$kernels" > "$VENV/.numba-warm"
 fi
 
 if ! wait "$current_pid"; then
