@@ -16,6 +16,12 @@ residual and Jacobian alike.
 
 :func:`planar_environment_term`, :func:`spatial_environment_term`: the weak-form term
 ``- ∫ (f·δr + q·δψ) dv`` of each rod residual. Pure UFL: no mesh, no PETSc.
+
+No product here has two constants as its operands (``c.stiffness * (c.smoothing * …)``, not
+``c.stiffness * c.smoothing * …``): UFL orders the operands of a product of two terminals of one
+type by their text, which holds the constants' global counts, so such a product would make the
+form's signature (and FFCx's cache key) depend on how many constants the process created before
+(a new compiled variant per solver built; measured).
 """
 from __future__ import annotations
 
@@ -115,10 +121,10 @@ def ground_loads(r, v, omega, tau, e, c: EnvironmentCoefficients, dim: int):
         nu = ufl.as_vector((-gradient[0], -gradient[1], 1.0)) / root
         gap = (r[2] - h) / root
         depth = -gap / c.smoothing
-        normal_force = e * (c.stiffness * c.smoothing * softplus(depth) - c.damping * logistic(depth) * ufl.dot(v, nu))
+        normal_force = e * (c.stiffness * (c.smoothing * softplus(depth)) - c.damping * logistic(depth) * ufl.dot(v, nu))
         contact, carried = c.contact, 1.0 - c.contact
         scale = contact * kappa2 * normal_force * c.inverse_gravity + carried * carried_scale
-        force = (gravity_in_plane + contact * (normal_force * nu - c.gravity * c.slope_cos * K_AXIS)
+        force = (gravity_in_plane + contact * (normal_force * nu - c.gravity * (c.slope_cos * K_AXIS))
                  - carried * e * c.support * v[2] * K_AXIS)
         slip = v - c.roll_radius * ufl.cross(omega, nu)
     along = ufl.dot(tau, nu)

@@ -177,8 +177,9 @@ def draw_environment(plotter, scene: Scene, bounds: np.ndarray, step: float, z: 
     Today that is a square grid of spacing ``step`` at height ``z`` and, when the
     scene has ground, the ground plane under it (MODEL.md §4: the plane that
     carries the weight; a little lower than the grid, so that the grid shows).
-    Without ground the grid alone gives the reference. Obstacles or terrain, once
-    scenes describe them, are drawn here too.
+    Without ground the grid alone gives the reference. A terrain or a friction map
+    (docs/environment.md) replaces the plane by the ground shaded from the ground's
+    colour (lowest κ2) to ``ground_high`` (highest); obstacles belong here too.
     """
     import pyvista as pv
 

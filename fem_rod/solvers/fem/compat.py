@@ -120,9 +120,15 @@ class _QuietJit:
             sys.stderr.write("".join(kept))
 
 
+# Seconds to wait for another process compiling the same form (a pytest-xdist worker: DOLFINx's
+# default, 10 s, is shorter than one 3D form's FFCx compile on a loaded 2-core machine, 20-90 s,
+# and the waiting worker then fails with "JIT compilation timed out"). Not part of the cache key.
+JIT_TIMEOUT = 900
+
+
 def compile_form(form):
     with _QuietJit():
-        return dolfinx.fem.form(form)
+        return dolfinx.fem.form(form, **{"jit_options" if MODERN else "jit_params": {"timeout": JIT_TIMEOUT}})
 
 
 def create_vector(compiled_form, space):
