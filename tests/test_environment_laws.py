@@ -217,14 +217,19 @@ def test_medium_coefficients_from_the_viscosity(formula):
 
 # -- the box rows with an environment keep an exact Jacobian ---------------------------------------
 
-def test_planar_box_rows_with_an_environment_have_the_finite_difference_jacobian():
+@pytest.mark.parametrize("name", ["planar slope, gridded map, medium", "planar slope, medium (analytic slopes)"])
+def test_planar_box_rows_with_an_environment_have_the_finite_difference_jacobian(name):
+    """The complex-step slopes (a gridded map) and the analytic ones of a uniform law (slope, medium)."""
     from fem_rod.solvers.box import planar_equations as eq
+    from fem_rod.solvers.box.environment import planar_is_uniform
     from tests.conftest import box_jacobians
     from tests.test_box_planar_equations import parameters
 
-    dim, environment = ENVIRONMENTS["planar slope, gridded map, medium"]
+    dim, environment = ENVIRONMENTS.get(name) or (2, {"gravity": 5.0, "slope": 20.0, "uphill": -30.0,
+                                                      "medium": {"C_t": 0.7, "C_n": 2.1}})
     env_par, program = law.environment_parameters(scene_of(dim, environment))
     env_par[law.EP_EPSV] = 0.3   # a smooth law, so central differences are accurate
+    assert planar_is_uniform(env_par) == ("analytic" in name)
     rng = np.random.default_rng(3)
     n = 7
     y = rng.normal(size=(n, eq.N_FIELDS))

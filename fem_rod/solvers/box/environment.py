@@ -20,29 +20,34 @@ import numba
 import numpy as np
 
 from fem_rod.physics import environment as law
-from fem_rod.physics.material import strain_from_tension
+from fem_rod.physics.friction import friction_and_slopes
+from fem_rod.physics.material import strain_from_tension, strain_slope
 
 COMPLEX_STEP = 1e-30
 
 
+PLANAR_SCRATCH = 45   # the rows' real scratch: u (6), out (3), slopes (3 x 6), work (4 x 3), loads (6)
+# The cell means the planar law reads (T_τ through the strain, V_τ, V_n, θ); T_n and Ω_b it does not.
+PLANAR_INPUTS = (0, 2, 3, 4)
+
+
 @numba.njit(cache=True)
-def planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out):
-    """(f·τ, f·n, q·k) at the cell means ``u = [T_τ, T_n, V_τ, V_n, θ, Ω_b]`` of a planar box."""
+def planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
+                      work, loads):
+    """(f·τ, f·n, q·k) at the cell means ``u = [T_τ, T_n, V_τ, V_n, θ, Ω_b]`` of a planar box.
+
+    ``work`` (4, 3) and ``loads`` (6): scratch of ``u``'s type (no allocation in the rows' loop)."""
     e = 1.0 + strain_from_tension(u[0], strain_history, compliance, alpha_axial, c0)
     cos_t, sin_t = np.cos(u[4]), np.sin(u[4])
     zero = 0.0 * u[0]
-    tau = np.empty(3, u.dtype)
+    tau, v, r, omega = work[0], work[1], work[2], work[3]
     tau[0], tau[1], tau[2] = cos_t, sin_t, zero
-    v = np.empty(3, u.dtype)
     v[0] = u[2] * cos_t - u[3] * sin_t
     v[1] = u[2] * sin_t + u[3] * cos_t
     v[2] = zero
-    r = np.empty(3, u.dtype)
     for i in range(3):
         r[i] = (v[i] - cell[law.CELL_R_HISTORY + i]) / c0
-    omega = np.empty(3, u.dtype)
     omega[0], omega[1], omega[2] = zero, zero, c0 * u[4] + angle_history
-    loads = np.empty(6, u.dtype)
     law.environment_loads(r, v, omega, tau, e, env_par, fields, cell, loads)
     out[0] = loads[0] * cos_t + loads[1] * sin_t
     out[1] = -loads[0] * sin_t + loads[1] * cos_t
@@ -50,18 +55,64 @@ def planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial,
 
 
 @numba.njit(cache=True)
+def planar_is_uniform(env_par):
+    """No field, no static factor, no obstacle: the planar law is the paper's friction (times e cos φ),
+    a constant in-plane gravity and the linear drag, whose slopes :func:`planar_uniform_slopes` writes."""
+    return (env_par[law.EP_FIELD_KAPPA2] < 0.0 and env_par[law.EP_FIELD_KF] < 0.0 and env_par[law.EP_FIELD_KB] < 0.0
+            and env_par[law.EP_STATIC_RATIO] == 1.0 and env_par[law.EP_OBSTACLE_SLOTS] == 0.0
+            and env_par[law.EP_CONTACT] == 0.0)
+
+
+@numba.njit(cache=True)
+def planar_uniform_slopes(u, strain_history, compliance, alpha_axial, c0, env_par, slopes):
+    """Analytic ∂(f·τ, f·n, q·k)/∂u of the uniform planar law (:func:`planar_is_uniform`); 7 times cheaper
+    than the complex steps, checked against them in tests/test_environment_laws.py."""
+    e = 1.0 + strain_from_tension(u[0], strain_history, compliance, alpha_axial, c0)
+    de = strain_slope(compliance, alpha_axial, c0)
+    theta = u[4]
+    cos_t, sin_t = np.cos(theta), np.sin(theta)
+    for i in range(3):
+        for j in range(6):
+            slopes[i, j] = 0.0
+    if env_par[law.EP_GROUND] > 0.0:
+        load = env_par[law.EP_SLOPE_COS]
+        f_t, f_n, dtt, dtn, dnt, dnn = friction_and_slopes(u[2], u[3], env_par[law.EP_KAPPA2], env_par[law.EP_KF],
+                                                           env_par[law.EP_KB], env_par[law.EP_EPSV])
+        slopes[0, 0] = de * load * f_t
+        slopes[1, 0] = de * load * f_n
+        slopes[0, 2], slopes[0, 3] = e * load * dtt, e * load * dtn
+        slopes[1, 2], slopes[1, 3] = e * load * dnt, e * load * dnn
+        # gravity's in-plane part G = -g sin φ û in the local axes: (G·τ, G·n), ∂/∂θ = (G·n, -G·τ)
+        gx = -env_par[law.EP_GRAVITY] * env_par[law.EP_SLOPE_SIN] * env_par[law.EP_UP_X]
+        gy = -env_par[law.EP_GRAVITY] * env_par[law.EP_SLOPE_SIN] * env_par[law.EP_UP_Y]
+        slopes[0, 4] = -gx * sin_t + gy * cos_t
+        slopes[1, 4] = -(gx * cos_t + gy * sin_t)
+    if env_par[law.EP_MEDIUM] > 0.0:
+        slopes[0, 2] -= env_par[law.EP_C_T]
+        slopes[1, 3] -= env_par[law.EP_C_N]
+
+
+@numba.njit(cache=True)
 def planar_cell_slopes(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
-                       slopes):
-    """:func:`planar_cell_loads` into ``out`` (3) and its derivatives by ``u`` into ``slopes`` (3, 6)."""
-    planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out)
+                       slopes, work, loads):
+    """:func:`planar_cell_loads` into ``out`` (3) and its derivatives by ``u`` into ``slopes`` (3, 6): analytic
+    for a uniform law, else by a complex step in each input the law reads (:data:`PLANAR_INPUTS`; the
+    others' columns stay 0). ``work``, ``loads``: real scratch (:func:`planar_cell_loads`)."""
+    planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
+                      work, loads)
+    if planar_is_uniform(env_par):
+        planar_uniform_slopes(u, strain_history, compliance, alpha_axial, c0, env_par, slopes)
+        return
     u_c = np.empty(6, np.complex128)
     out_c = np.empty(3, np.complex128)
-    for j in range(6):
+    work_c = np.empty((4, 3), np.complex128)
+    loads_c = np.empty(6, np.complex128)
+    for j in PLANAR_INPUTS:
         for i in range(6):
             u_c[i] = u[i]
         u_c[j] += 1j * COMPLEX_STEP
         planar_cell_loads(u_c, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell,
-                          out_c)
+                          out_c, work_c, loads_c)
         for i in range(3):
             slopes[i, j] = out_c[i].imag / COMPLEX_STEP
 

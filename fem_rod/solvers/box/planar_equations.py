@@ -41,7 +41,7 @@ import numpy as np
 from fem_rod.physics.friction import friction_and_slopes
 from fem_rod.physics.material import moment_component, strain_from_tension, strain_slope
 from fem_rod.solvers import newton
-from fem_rod.solvers.box.environment import planar_cell_loads, planar_cell_slopes
+from fem_rod.solvers.box.environment import PLANAR_SCRATCH, planar_cell_loads, planar_cell_slopes
 
 
 N_FIELDS = 6
@@ -77,14 +77,15 @@ def nodal_moment(curvature, curvature_history, active, par):
 
 @numba.njit(cache=True)
 def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac_right, with_jacobian,
-             env_par=None, env_fields=None, env_cell=None):
+             env_par=None, env_fields=None, env_cell=None, env_scratch=None):
     """The six box equations of one cell, and their derivatives by the two nodes.
 
     Each row is a difference term over ``Δs`` plus a function ``G(u)`` of the
     cell means ``u = (y_l + y_r)/2`` (the rates are linear in ``u``), so
     ``∂R/∂y_l = -D/Δs + ½ ∂G/∂u`` and ``∂R/∂y_r = D/Δs + ½ ∂G/∂u``. With an environment
-    (``env_par``, ``env_fields``, this cell's ``env_cell``: :mod:`fem_rod.solvers.box.environment`)
-    its load joins the momentum and moment rows.
+    (``env_par``, ``env_fields``, this cell's ``env_cell``: :mod:`fem_rod.solvers.box.environment`;
+    ``env_scratch``: its work space, allocated once per assembly) its load joins the momentum and
+    moment rows.
     """
     ds, c0, mass = par[P_DS], par[P_C0], par[P_MASS]
     eps_slope = strain_slope(par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0)
@@ -128,16 +129,18 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     out[4] = (yr[4] - yl[4]) / ds - kb
     out[5] = (mr - ml) / ds + e_pt * tn + e_pq * torque
     if env_par is not None:   # the environment's load (docs/environment.md §5)
-        env_u = np.array([tt, tn, vt, vn, 0.5 * (yl[4] + yr[4]), kb])
-        env_out = np.empty(3)
-        env_slopes = np.zeros((3, N_FIELDS))
+        env_u, env_out = env_scratch[0:6], env_scratch[6:9]
+        env_slopes = env_scratch[9:27].reshape((3, N_FIELDS))
+        env_work, env_loads = env_scratch[27:39].reshape((4, 3)), env_scratch[39:45]
+        env_u[0], env_u[1], env_u[2], env_u[3], env_u[4], env_u[5] = tt, tn, vt, vn, 0.5 * (yl[4] + yr[4]), kb
         hist_e, hist_theta = 0.5 * (hel + her), 0.5 * (hl[4] + hr[4])
         if with_jacobian:
+            env_slopes[:, :] = 0.0
             planar_cell_slopes(env_u, hist_e, hist_theta, par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0, env_par,
-                               env_fields, env_cell, env_out, env_slopes)
+                               env_fields, env_cell, env_out, env_slopes, env_work, env_loads)
         else:
             planar_cell_loads(env_u, hist_e, hist_theta, par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0, env_par,
-                              env_fields, env_cell, env_out)
+                              env_fields, env_cell, env_out, env_work, env_loads)
         out[0] += env_out[0]
         out[1] += env_out[1]
         out[5] += env_out[2]
@@ -246,6 +249,7 @@ def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, env_par=None
     out = np.empty(N_FIELDS)
     jac_left = np.empty((N_FIELDS, N_FIELDS))
     jac_right = np.empty((N_FIELDS, N_FIELDS))
+    env_scratch = np.zeros(PLANAR_SCRATCH)   # the environment's work space (unused without one)
     for k in range(last):
         row0 = TAIL_ROWS + N_FIELDS * k
         if env_par is None:
@@ -253,7 +257,8 @@ def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, env_par=None
                      torque[k], par, out, jac_left, jac_right, with_jacobian)
         else:
             box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
-                     torque[k], par, out, jac_left, jac_right, with_jacobian, env_par, env_fields, env_cells[k])
+                     torque[k], par, out, jac_left, jac_right, with_jacobian, env_par, env_fields, env_cells[k],
+                     env_scratch)
         for i in range(N_FIELDS):
             rhs[row0 + i] = out[i]
         if not with_jacobian:
