@@ -14,6 +14,7 @@ import json
 import math
 
 import numpy as np
+from scipy.integrate import trapezoid
 import pytest
 
 from fem_rod.cli import main
@@ -211,12 +212,10 @@ def test_the_solvers_agree_on_a_rod_resting_in_a_sine_valley():
         result = simulate(scene, solver)
         assert result.completed, result.message
         traj = result.trajectory
-        print(solver, "vertical ground force", np.trapz(traj["F"][-1, :, 2], traj.s), "max |V|",
-              np.abs(traj["V"][-1]).max())
         # the weight g~ m L; the box applies the contact at the cell midpoints, which lie on the chords
         # above the curved terrain (a sagitta h'' Δs²/8 = 1.9e-5 of a 1e-2 sink): its nodal samples
         # overestimate the load by 0.25 % here, O(Δs²). The FEM's vertex rule samples what it applies.
-        vertical = np.trapz(traj["F"][-1, :, 2], traj.s)
+        vertical = trapezoid(traj["F"][-1, :, 2], traj.s)
         assert vertical == pytest.approx(10.0, rel=5e-3 if solver == "box" else 1e-5)
         shapes[solver] = traj["r"][-1]
     assert shapes["box"][:, 2].min() < -0.04   # it lies in the valley
