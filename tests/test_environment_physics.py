@@ -180,3 +180,27 @@ def test_a_sliding_rod_ends_rolling_at_v0_over_1_plus_j_over_m_a2_or_stops_at_th
         travel = traj["r"][-1, :, 1].mean() - traj["r"][first, :, 1].mean()
         assert travel == pytest.approx(velocity[first] ** 2 / (2 * mu * GRAVITY), rel=2e-3)
         assert abs(velocity[-1]) < 1e-3 * v0
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_lifting_one_end_moves_the_weight_off_the_ground_and_friction_follows(solver):
+    """The head is lifted and dragged sideways (a prescribed end, velocity (0, 0.5, 0.5)) from a rod lying
+    on the contact ground: most of the body leaves the ground, the ground carries a fraction of the
+    weight (the end carries the rest), and the friction of the part still on the ground is μ times the
+    actual normal force, not μ m g. (As nodes leave, the contact dashpot pulls for a moment, N < 0, and
+    friction then acts with |N|: docs/environment.md §6, a limit of the Kelvin–Voigt contact.)"""
+    from scipy.integrate import trapezoid
+
+    mu = 0.3
+    traj = run(solver, 3, periods=0.4, numerics={"N": 30, "dt": 0.005}, body={"EI": 2.0, "alpha": 0.2},
+               ground={"kappa1": 1.0, "kappa2": mu * GRAVITY}, environment={"gravity": GRAVITY, "contact": {}},
+               ends={"head": {"kind": "prescribed", "velocity": [0.0, 0.5, 0.5]}})
+    later = traj.t >= 0.1
+    force = traj["F"][later]
+    normal = trapezoid(force[:, :, 2], traj.s, axis=1)
+    pressing = trapezoid(np.abs(force[:, :, 2]), traj.s, axis=1)
+    friction = trapezoid(np.linalg.norm(force[:, :, :2], axis=2), traj.s, axis=1)
+    assert np.all(normal < 0.5 * GRAVITY) and np.all(normal > 0.1 * GRAVITY)   # the lifted end carries the rest
+    np.testing.assert_allclose(friction, mu * pressing, rtol=1e-2)
+    lifted = np.mean(force[:, :, 2] < 0.01 * GRAVITY, axis=1)
+    assert lifted.min() > 0.5
