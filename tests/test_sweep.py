@@ -119,9 +119,12 @@ def test_misspelt_axis_and_bad_values_are_caught_by_building_scenes(tmp_path):
         sweep_spec_from_dict({"scene": NOMINAL, "output": "x.nc",
                               "axes": {"alpah": {"values": [0.1, 1.0]}, "body.EI": {"values": [13.0]}}}, tmp_path)
     problems = info.value.problems
+    from fem_rod.scene.loader import GROUP_ALIASES   # every short name, as new features add them
+
     assert problems == ["axes.alpah (every value): unknown override name 'alpah' (did you mean 'alpha'?); use one of "
-                        "alpha, EI, EA, GJ, Q, n_w, kappa1, kappa2, eps_v, N, dt, scheme, periods, protocol, dim, slope, C_t, C_n or a "
-                        "dotted key such as body.EA"]
+                        f"{', '.join(GROUP_ALIASES)} or a dotted key such as body.EA"]
+    assert list(GROUP_ALIASES)[:15] == ["alpha", "EI", "EA", "GJ", "Q", "n_w", "kappa1", "kappa2", "eps_v", "N", "dt",
+                                        "scheme", "periods", "protocol", "dim"]
     with pytest.raises(SweepSpecError) as info:
         sweep_spec_from_dict({"scene": NOMINAL, "output": "x.nc", "axes": {"alpha": {"values": [-1.0, 0.5, -2.0]}}},
                              tmp_path)

@@ -355,7 +355,8 @@ class _GifWriter:
 
         levels = matplotlib.colormaps[CMAP](np.linspace(0.0, 1.0, 28))[:, :3]
         shades = [levels * brightness for brightness in np.linspace(0.3, 1.0, 8)]   # ambient 0.3 + diffuse
-        greys = np.repeat(np.linspace(0.0, 1.0, 24)[:, None], 3, axis=1)
+        # A GIF palette holds 256 colours: the greys take what the fixed colours and the shades leave.
+        greys = np.repeat(np.linspace(0.0, 1.0, 256 - len(COLOURS) - 8 * len(levels))[:, None], 3, axis=1)
         colours = np.vstack([np.array(list(COLOURS.values())) / 255, greys, *shades])
         palette = np.round(255 * colours).astype(np.uint8).ravel()
         self._palette = Image.new("P", (1, 1))
