@@ -61,12 +61,22 @@ class Friction:
 
 @dataclass(frozen=True)
 class Muscles:
-    """The actuation wave (a coefficient) and the run-time selectors of its mode (MODEL.md §5)."""
+    """The actuation (MODEL.md §5, docs/actuation.md), two parts that add up.
+
+    The single wave of an ``[actuation]`` table: the wave ``wave`` (a coefficient) and the run-time
+    selectors of its mode (``moment_scale``, ``torque_scale``) and axis (``out_of_plane``), as it
+    always was (so that those scenes keep their results to the bit). Everything else (a list of
+    components, tables, controllers, Python callables): the active moment ``active`` and the torque
+    density ``torque`` per unstretched length as fields, local components (the b component in the
+    plane), set every step from the one numpy evaluation of the summed actuation. They are ``None``
+    (no term in the form) for the single wave and for no actuation."""
 
     wave: Any
     moment_scale: Any
     torque_scale: Any
     out_of_plane: Any = None
+    active: Any = None
+    torque: Any = None
 
 
 @dataclass(frozen=True)

@@ -65,4 +65,7 @@ def muscle_couple(wave, muscles, axis):
     an active moment, EI for a preferred curvature, else 0) and ``torque_scale`` (1 for a
     torque, else 0) select the mode at run time.
     """
-    return muscles.moment_scale * wave * axis, muscles.torque_scale * wave * axis
+    active, torque = muscles.moment_scale * wave * axis, muscles.torque_scale * wave * axis
+    if muscles.active is not None:   # composed actuation: the summed fields (docs/actuation.md §5)
+        active, torque = active + muscles.active, torque + muscles.torque
+    return active, torque

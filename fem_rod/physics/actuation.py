@@ -1,4 +1,9 @@
-"""Travelling wave of muscle action (MODEL.md §5, the paper's eq. 10) and what it drives.
+"""Muscle action (MODEL.md §5, the paper's eq. 10; docs/actuation.md) and what it drives.
+
+The single wave of an ``[actuation]`` table keeps its own code path below (bit for bit);
+a list of components (``[[actuation.components]]``) or the ``damped_curvature`` mode is
+summed by :func:`composed_loads` into the same ``(M_act, Q)``, the one numpy evaluation
+that the box rows and the FEM's fields both take.
 
 ``a(s, t) = A · e(s) · r(t) · cos[2π n_w (s ∓ t) + φ]`` in dimensionless units
 (``c = 1``). With ``actuation.direction = "tail_to_head"`` (the default, the
@@ -30,7 +35,8 @@ from typing import Optional
 
 import numpy as np
 
-from fem_rod.scene.model import Actuation, Body
+from fem_rod.physics.actuation_table import interpolant
+from fem_rod.scene.model import Actuation, ActuationComponent, Body
 
 MOMENT_MODES = ("active_moment", "curvature")
 
@@ -73,7 +79,10 @@ def axis(actuation: Actuation) -> np.ndarray:
 
 
 def moment_scale(actuation: Actuation, body: Body) -> float:
-    """M_act per unit wave: 1 (active moment), EI (preferred curvature); 0 for a torque."""
+    """M_act per unit wave: 1 (active moment), EI (preferred curvature); 0 for a torque or anything
+    but the single wave (composed actuation reaches the FEM as fields, :func:`composed_loads`)."""
+    if not actuation.is_single_wave:
+        return 0.0
     return {"torque": 0.0, "active_moment": 1.0, "curvature": body.EI}[actuation.mode]
 
 
@@ -84,6 +93,8 @@ def muscle_loads(actuation: Actuation | None, body: Body, s: np.ndarray, t: floa
     torque = np.zeros((s.size, 3))
     if actuation is None:
         return active, torque
+    if not actuation.is_single_wave:
+        return composed_loads(actuation, body, s, t)
     values = wave(actuation, s, t)[:, None] * axis(actuation)
     if actuation.mode == "torque":
         torque = values
@@ -102,6 +113,97 @@ def muscle_power(actuation: Actuation | None, omega: np.ndarray, torque: np.ndar
     """
     if actuation is None:
         return np.zeros(omega.shape[0])
+    if not actuation.is_single_wave:   # components of several modes: both parts
+        return np.einsum("ni,ni->n", active, curvature_rate) + np.einsum("ni,ni->n", omega, torque)
     if actuation.mode in MOMENT_MODES:
         return np.einsum("ni,ni->n", active, curvature_rate)
     return np.einsum("ni,ni->n", omega, torque)
+
+
+# -- composed actuation (docs/actuation.md §1-§4) ------------------------
+AXIS_INDEX = {"n": 1, "b": 2}
+
+
+def as_components(actuation: Actuation) -> list[ActuationComponent]:
+    """The actuation as a list of components: its own, or the single wave as one (two with out_of_plane)."""
+    if actuation.components is not None:
+        return list(actuation.components)
+    common = dict(shape="wave", mode=actuation.mode, amplitude=actuation.amplitude, n_w=actuation.n_w,
+                  phase=actuation.phase, direction=actuation.direction, envelope=actuation.envelope,
+                  ramp_periods=actuation.ramp_periods)
+    components = [ActuationComponent(axis="b", **common)]
+    if actuation.out_of_plane != 0.0:
+        components.append(ActuationComponent(axis="n", **{**common, "amplitude": actuation.amplitude * actuation.out_of_plane}))
+    return components
+
+
+def component_envelope(component: ActuationComponent, s: np.ndarray) -> np.ndarray:
+    """e(s): 1 without knots; the knots joined linearly, or by their natural cubic spline (held beyond the ends)."""
+    if component.envelope is None:
+        return np.ones_like(s)
+    knots = np.asarray(component.envelope, dtype=float)
+    if component.envelope_kind == "linear" or len(knots) == 2:
+        return np.interp(s, knots[:, 0], knots[:, 1])
+    from scipy.interpolate import CubicSpline
+
+    inside = np.clip(s, knots[0, 0], knots[-1, 0])
+    return CubicSpline(knots[:, 0], knots[:, 1], bc_type="natural")(inside)
+
+
+def component_ramp(component: ActuationComponent, t: float, period: float) -> tuple[float, float]:
+    """(r(t), r'(t)): smooth (1 - cos(π t/T_r))/2 or linear t/T_r over T_r = ramp_periods · period."""
+    ramp_time = component.ramp_periods * period
+    if ramp_time <= 0.0 or t >= ramp_time:
+        return 1.0, 0.0
+    if t <= 0.0:
+        return 0.0, 0.0
+    if component.ramp == "linear":
+        return t / ramp_time, 1.0 / ramp_time
+    x = np.pi * t / ramp_time
+    return 0.5 * (1.0 - np.cos(x)), 0.5 * np.pi / ramp_time * np.sin(x)
+
+
+def component_shape(component: ActuationComponent, s: np.ndarray, t: float,
+                    period: float) -> tuple[np.ndarray, np.ndarray]:
+    """(g, ∂g/∂t) of the component's shape without amplitude, envelope and ramp."""
+    if component.shape == "bias":
+        return np.ones_like(s), np.zeros_like(s)
+    if component.shape == "table":
+        spline = interpolant(component.table, period)
+        return spline.values(s, t), spline.rate(s, t)
+    sign = -1.0 if component.direction == "tail_to_head" else 1.0
+    k = 2.0 * np.pi * component.n_w
+    argument = k * (s + sign * component.speed * t) + component.phase
+    return np.cos(argument), -np.sin(argument) * k * sign * component.speed
+
+
+def component_value(component: ActuationComponent, s: np.ndarray, t: float,
+                    period: float) -> tuple[np.ndarray, np.ndarray]:
+    """(a, ∂a/∂t) of one component, a = A e(s) r(t) g(s, t), at material points ``s``."""
+    g, g_rate = component_shape(component, s, t, period)
+    r, r_rate = component_ramp(component, t, period)
+    scale = component.amplitude * component_envelope(component, s)
+    return scale * r * g, scale * (r_rate * g + r * g_rate)
+
+
+def composed_loads(actuation: Actuation, body: Body, s: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """(M_act, Q) of the summed components (docs/actuation.md §2): per mode
+
+    torque: Q += a d; active_moment: M_act += a d; curvature: M_act += EI a d;
+    damped_curvature: M_act += EI (a + α ∂a/∂t) d, so M = EI (Ω - κ0) + α EI (∂Ω/∂t - ∂κ0/∂t).
+    """
+    active = np.zeros((s.size, 3))
+    torque = np.zeros((s.size, 3))
+    period = actuation.period
+    for component in as_components(actuation):
+        value, rate = component_value(component, s, t, period)
+        column = AXIS_INDEX[component.axis]
+        if component.mode == "torque":
+            torque[:, column] += value
+        elif component.mode == "active_moment":
+            active[:, column] += value
+        elif component.mode == "curvature":
+            active[:, column] += body.EI * value
+        else:
+            active[:, column] += body.EI * (value + body.alpha * rate)
+    return active, torque

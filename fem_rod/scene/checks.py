@@ -124,7 +124,7 @@ def resolution_problems(scene: Scene) -> list[str]:
                             f"the {budget / 1024 ** 3:.3g} GB it may hold; raise numerics.output_every to {every} "
                             f"or more, or shorten the run")
     if scene.actuation is not None and scene.run.mode != "static":
-        n_w, cells = scene.actuation.n_w, numerics.N - 1
+        n_w, cells = scene.actuation.max_waves, numerics.N - 1
         if cells / n_w < MIN_CELLS_PER_WAVE:
             needed = math.ceil(MIN_CELLS_PER_WAVE * n_w) + 1
             problems.append(f"numerics.N = {numerics.N}: {cells} cells along the body give {cells / n_w:.3g} cells per "

@@ -108,6 +108,8 @@ def load_scene(source: str | Path | Mapping[str, Any], overrides: Iterable[str] 
         canonical, si = _canonical_dict(raw, label)
     except SceneError as exc:
         raise SceneError(problems + exc.problems, label) from None
+    if from_file:
+        _resolve_table_files(canonical, Path(source).parent)
     for keys, value in groups:
         _set_nested(canonical, keys, value, create_sections=True)
     try:
@@ -120,6 +122,16 @@ def load_scene(source: str | Path | Mapping[str, Any], overrides: Iterable[str] 
     if problems:
         raise SceneError(problems, label)
     return scene
+
+
+def _resolve_table_files(canonical: dict, folder: Path) -> None:
+    """Actuation tables named relative to the scene file: make their paths absolute (docs/actuation.md §4)."""
+    actuation = canonical.get("actuation")
+    components = actuation.get("components") if isinstance(actuation, dict) else None
+    for component in components if isinstance(components, list) else ():
+        table = component.get("table") if isinstance(component, dict) else None
+        if isinstance(table, dict) and isinstance(table.get("file"), str) and not Path(table["file"]).is_absolute():
+            table["file"] = str((folder / table["file"]).resolve())
 
 
 def read_scene_file(path: str | Path) -> dict:

@@ -114,6 +114,92 @@ class Ground(StrictModel):
         return 0.0 if self.kappa1 is None else self.kappa1
 
 
+ACTUATION_MODES = ("torque", "active_moment", "curvature", "damped_curvature")
+ActuationMode = Literal["torque", "active_moment", "curvature", "damped_curvature"]
+
+
+def _envelope_problem(envelope: Optional[list[list[float]]]) -> Optional[str]:
+    """Why a list of envelope knots [[s, a], ...] is not valid, or None."""
+    if envelope is None:
+        return None
+    if len(envelope) < 2:
+        return "envelope needs at least two knots [[s, a], ...]"
+    for knot in envelope:
+        if len(knot) != 2 or not all(math.isfinite(v) for v in knot):
+            return f"envelope knot {knot!r} must be a finite pair [s, a]"
+    positions = [k[0] for k in envelope]
+    if positions[0] < 0 or positions[-1] > 1 or any(b <= a for a, b in zip(positions, positions[1:])):
+        return "envelope knot positions s must increase strictly within [0, 1]"
+    return None
+
+
+class ActuationTable(StrictModel):
+    """A table a(s, t) read from a file, interpolated by cubic splines (docs/actuation.md §4)."""
+
+    file: str = Field(description="CSV, NPZ or netCDF-3 file of the table (a path relative to the scene file)")
+    periodic: bool = Field(description="true: the table is one period in t (its last row repeats the first) and "
+                                       "repeats; false: it must cover the whole run")
+    units: Literal["scene"] = Field(description="unit of the values: 'scene', the dimensionless unit of the "
+                                                "component's mode (Q~, M_a/(m L c²) or κ0 L)")
+    time_units: Literal["time", "periods"] = Field(description="unit of the table's t: 'time' (L/c) or 'periods' "
+                                                               "(forcing periods of the scene)")
+    variable: str = Field("a", description="NPZ / netCDF: name of the value array (t by s); the grids are 's', 't'")
+
+    @model_validator(mode="after")
+    def _check_file(self) -> "ActuationTable":
+        from fem_rod.physics.actuation_table import table_problems
+
+        problems = table_problems(self)
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+
+class ActuationComponent(StrictModel):
+    """One term of a composed actuation (docs/actuation.md §1-§3); the components add up.
+
+    ``shape`` is a travelling ``wave`` ``A e(s) r(t) cos[2π n_w (s ∓ v t) + φ]``, a constant
+    ``bias`` ``A e(s) r(t)`` or a ``table`` ``A e(s) r(t) a(s, t)``; ``mode`` says what it drives
+    (as :class:`Actuation`, plus ``damped_curvature``), ``axis`` about which local axis
+    (``b``, in the plane; ``n``, out of it, 3D only).
+    """
+
+    shape: Literal["wave", "bias", "table"] = "wave"
+    mode: ActuationMode = "torque"
+    axis: Literal["b", "n"] = Field("b", description="local axis: b (bending in the plane) or n (out of the plane, 3D)")
+    amplitude: float = Field(1.0, ge=-1e7, le=1e7, description="A, in the mode's unit (signed: a bias turns)")
+    n_w: float = Field(1.0, gt=0, le=100.0, description="wave: number of waves on the body")
+    speed: float = Field(1.0, ge=0, le=100.0, description="wave: its speed along the body, units of c")
+    phase: float = Field(0.0, ge=-1e3, le=1e3, description="wave: phase offset, radians")
+    direction: Literal["tail_to_head", "head_to_tail"] = "tail_to_head"
+    envelope: Optional[list[list[float]]] = Field(None, description="knots [[s, a], ...] of the envelope e(s)")
+    envelope_kind: Literal["linear", "spline"] = Field(
+        "linear", description="linear: piecewise linear between the knots; spline: the natural cubic spline "
+                              "through them (C²)")
+    ramp_periods: float = Field(0.0, ge=0, le=1e4, description="start: r(t) rises from 0 to 1 over this many "
+                                                               "periods of the scene")
+    ramp: Literal["smooth", "linear"] = Field("smooth", description="r(t): (1 - cos(π t/T_r))/2 or t/T_r")
+    table: Optional[ActuationTable] = Field(None, description="shape = 'table': the table a(s, t)")
+
+    @model_validator(mode="after")
+    def _check_component(self) -> "ActuationComponent":
+        problem = _envelope_problem(self.envelope)
+        if problem:
+            raise ValueError(problem)
+        if (self.shape == "table") != (self.table is not None):
+            raise ValueError("shape = 'table' needs a [actuation.components.table], and only it takes one")
+        return self
+
+    @property
+    def frequency(self) -> float:
+        """n_w v: waves per time unit passing a section (0 for a bias or a table)."""
+        return self.n_w * self.speed if self.shape == "wave" else 0.0
+
+
+# Fields of the single-wave [actuation] table that a list of components replaces.
+SINGLE_WAVE_FIELDS = ("mode", "amplitude", "phase", "envelope", "ramp_periods", "out_of_plane")
+
+
 class Actuation(StrictModel):
     """Travelling wave of muscle action, ``A(s) cos[2π n_w (s ∓ t) + phase]`` (MODEL.md §5).
 
@@ -132,7 +218,7 @@ class Actuation(StrictModel):
     ``amplitude`` is then ``Q~``, ``M_a/(m L c²)`` or ``κ0 L`` respectively.
     """
 
-    mode: Literal["torque", "active_moment", "curvature"] = "torque"
+    mode: ActuationMode = "torque"
     amplitude: float = Field(66.0, ge=0, le=1e7, description="wave amplitude (Q~ for the torque mode), a "
                                                               "magnitude: a sign change is a phase of π")
     n_w: float = Field(1.0, gt=0, le=100.0, description="number of waves on the body")
@@ -145,24 +231,58 @@ class Actuation(StrictModel):
                           "the wave there (a local phase of π), allowed on purpose")
     ramp_periods: float = Field(0.0, ge=0, le=1e4, description="smooth start: amplitude ramps up over this many periods")
     out_of_plane: float = Field(0.0, ge=-1e3, le=1e3, description="3D only: amplitude ratio of a torque about n")
+    components: Optional[list[ActuationComponent]] = Field(
+        None, description="a list of components that add up ([[actuation.components]], docs/actuation.md); "
+                          "it replaces the single wave (n_w and direction then set the period and the "
+                          "direction strides are measured in)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _period_of_components(cls, data):
+        """With components and no n_w (direction) of its own: those of the first wave (stored explicitly,
+        so that a scene written back to TOML means the same)."""
+        if isinstance(data, dict) and isinstance(data.get("components"), list):
+            waves = [c for c in data["components"] if isinstance(c, dict) and c.get("shape", "wave") == "wave"]
+            if waves and "n_w" not in data:
+                n_w, speed = waves[0].get("n_w", 1.0), waves[0].get("speed", 1.0)
+                if isinstance(n_w, (int, float)) and isinstance(speed, (int, float)) and n_w * speed > 0:
+                    data = {**data, "n_w": float(n_w * speed)}
+            if waves and "direction" not in data and waves[0].get("direction") in ("tail_to_head", "head_to_tail"):
+                data = {**data, "direction": waves[0]["direction"]}
+        return data
 
     @model_validator(mode="after")
     def _check_envelope(self) -> "Actuation":
-        if self.envelope is None:
-            return self
-        if len(self.envelope) < 2:
-            raise ValueError("envelope needs at least two knots [[s, a], ...]")
-        for knot in self.envelope:
-            if len(knot) != 2 or not all(math.isfinite(v) for v in knot):
-                raise ValueError(f"envelope knot {knot!r} must be a finite pair [s, a]")
-        positions = [k[0] for k in self.envelope]
-        if positions[0] < 0 or positions[-1] > 1 or any(b <= a for a, b in zip(positions, positions[1:])):
-            raise ValueError("envelope knot positions s must increase strictly within [0, 1]")
+        problem = _envelope_problem(self.envelope)
+        if problem:
+            raise ValueError(problem)
+        if self.components is not None:
+            if not self.components:
+                raise ValueError("actuation.components is empty: give at least one [[actuation.components]] "
+                                 "table, or leave the list out for the single wave")
+            clash = [name for name in SINGLE_WAVE_FIELDS if getattr(self, name) != type(self).model_fields[name].default]
+            if clash:
+                raise ValueError(f"actuation: {', '.join(clash)} belong to the single wave; with "
+                                 f"[[actuation.components]] give them per component")
         return self
 
     @property
+    def is_single_wave(self) -> bool:
+        """The paper's one wave in one of the original three modes (its own code path, bit for bit)."""
+        return self.components is None and self.mode != "damped_curvature"
+
+    @property
     def period(self) -> float:
+        """1/n_w (with components, n_w defaults to n_w·speed of the first wave)."""
         return 1.0 / self.n_w
+
+    @property
+    def max_waves(self) -> float:
+        """The most waves on the body of any component (the mesh must resolve them)."""
+        if self.components is None:
+            return self.n_w
+        return max([c.n_w for c in self.components if c.shape == "wave"] + [1.0])
+
 
 
 class InitialState(StrictModel):
@@ -382,6 +502,11 @@ class Scene(StrictModel):
             raise ValueError("initial.shape = 'natural' needs body.natural_curvature")
         if self.dim == 2 and kappa0 is not None and (kappa0[0] != 0.0 or kappa0[1] != 0.0):
             raise ValueError("body.natural_curvature of a planar scene (dim = 2) has only the Ω_b component")
+        from fem_rod.physics.actuation_table import scene_actuation_problems
+
+        problems = scene_actuation_problems(self)
+        if problems:
+            raise ValueError("; ".join(problems))
         return self
 
     @field_validator("initial")

@@ -58,7 +58,7 @@ class GroundSI(StrictModel):
 
 
 class ActuationSI(StrictModel):
-    mode: Literal["torque", "active_moment", "curvature"] = "torque"
+    mode: Literal["torque", "active_moment", "curvature", "damped_curvature"] = "torque"
     amplitude: float = Field(ge=0, le=1e9, description="N m/m (torque), N m (active moment) or 1/m (curvature)")
     wave_speed: float = Field(gt=0, le=1e4, description="wave speed c, m/s")
     n_w: float = Field(1.0, gt=0, le=100.0)
@@ -240,7 +240,7 @@ def _speed(si: SceneSI) -> float:
 def _amplitude_scale(mode: str, L: float, m: float, c: float) -> tuple[float, str]:
     """SI per dimensionless amplitude of each actuation mode, and its unit."""
     return {"torque": (m * c ** 2, "N m/m"), "active_moment": (m * L * c ** 2, "N m"),
-            "curvature": (1.0 / L, "1/m")}[mode]
+            "curvature": (1.0 / L, "1/m"), "damped_curvature": (1.0 / L, "1/m")}[mode]
 
 
 def dimensionless_groups(scene: Scene) -> dict[str, float]:
@@ -292,7 +292,7 @@ def physical_values(scene: Scene) -> dict[str, tuple[float, str]]:
         else:
             values["mu_t"] = (scene.ground.forward_ratio * mu_n, "")
         values["eps_v"] = (scene.ground.eps_v * c, "m/s")
-    if scene.actuation is not None:
+    if scene.actuation is not None and scene.actuation.components is None:
         scale, unit = _amplitude_scale(scene.actuation.mode, L, m, c)
         values["amplitude"] = (scene.actuation.amplitude * scale, unit)
     return values

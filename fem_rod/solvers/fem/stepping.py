@@ -33,7 +33,7 @@ import ufl
 from fem_rod.forms.coefficients import EndLoad, ExternalLoads, Friction, Inertia, Material, Muscles, RodCoefficients, \
     Scheme
 from fem_rod.physics import ends as end_conditions
-from fem_rod.physics.actuation import moment_scale, wave as actuation_wave
+from fem_rod.physics.actuation import moment_scale, muscle_loads, wave as actuation_wave
 from fem_rod.solvers.base import Sample, StepReport
 from fem_rod.solvers.fem import compat, snes as newton
 from fem_rod.solvers.sampling import complete_sample
@@ -95,9 +95,15 @@ class FemStepping:
         # only scale, and one compiled form then serves scenes with and without them (issue 10 §5).
         self.wave = compat.function(self._wave_space)
         self._wave_points = self._wave_space.tabulate_dof_coordinates()[:, 0].copy()
+        self._load_points = self._load_space.tabulate_dof_coordinates()[:, 0].copy()
+        single = act is None or act.is_single_wave
+        # Composed actuation (docs/actuation.md): M_act and Q as P1 fields of local components, set each step.
+        self._muscle_fields = None if single else (compat.function(self._load_space), compat.function(self._load_space))
         muscles = Muscles(self.wave, self._constant(0.0 if act is None else moment_scale(act, body)),
-                          self._constant(1.0 if act is not None and act.mode == "torque" else 0.0),
-                          self._constant(0.0 if act is None else act.out_of_plane) if self.dim == 3 else None)
+                          self._constant(1.0 if act is not None and single and act.mode == "torque" else 0.0),
+                          self._constant(0.0 if act is None or not single else act.out_of_plane)
+                          if self.dim == 3 else None,
+                          *(self._muscle_fields or ()))
         ends = (load(), load())
         space = compat.function_space(self.mesh, compat.element(self.mesh, "Lagrange", 2, (self.dim,)))
         couple_space = compat.function_space(self.mesh, compat.element(self.mesh, "Lagrange", 2, (3,))
@@ -137,7 +143,11 @@ class FemStepping:
         """Wave, end loads, gravity and extra loads at time (or load factor) ``t``."""
         scene, c = self.scene, self.c
         factor = end_conditions.load_factor(scene, t)
-        if scene.actuation is not None:
+        if self._muscle_fields is not None:
+            active, torque = muscle_loads(scene.actuation, scene.body, self._load_points, t)
+            for function, values in zip(self._muscle_fields, (active, torque)):
+                function.x.array[:] = (values[:, 2] if self.dim == 2 else values).ravel()
+        elif scene.actuation is not None:
             self.wave.x.array[:] = actuation_wave(scene.actuation, self._wave_points, t)
         if scene.loads.gravity is not None:
             c.gravity.value[:] = factor * np.asarray(scene.loads.gravity[:self.dim])
