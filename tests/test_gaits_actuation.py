@@ -202,3 +202,15 @@ def test_the_nominal_scene_is_untouched():
     scene = make_scene(**{**NOMINAL}, actuation={"amplitude": 66.0})
     assert scene.actuation.is_single_wave and scene.actuation.components is None
     assert (SCENES / "nominal.toml").is_file()
+
+
+@pytest.mark.slow
+@pytest.mark.compat
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_two_components_in_3d_give_the_out_of_plane_stride(solver):
+    """3D: the fields of a component list (FEM: a P1 vector field of local components) against the single wave."""
+    short = {**NOMINAL, "numerics": {"N": 21, "dt": 0.02}, "run": {"periods": 1.5, "measure_periods": 1}}
+    single = make_scene(dim=3, **short, actuation={"amplitude": 66.0, "out_of_plane": 0.3})
+    composed = make_scene(dim=3, **short, actuation={"components": [
+        {"amplitude": 66.0, "axis": "b"}, {"amplitude": 66.0 * 0.3, "axis": "n"}]})
+    assert stride(composed, solver) == pytest.approx(stride(single, solver), rel=1e-8, abs=1e-12)
