@@ -16,6 +16,7 @@ from typing import Optional
 import numpy as np
 
 from fem_rod.observables.gait import GaitMetrics, measure_gait
+from fem_rod.observables.waves import scene_gravity
 from fem_rod.physics.actuation import travel_sign
 from fem_rod.report import summary
 from fem_rod.scene.model import Scene
@@ -53,5 +54,5 @@ def measure_run(scene: Scene, solver: str, progress: bool = False, log_steps: bo
     if (scene.run.mode == "dynamic" and result.completed and len(result.trajectory.t) > 1
             and result.trajectory.t[-1] >= scene.period):
         gait = measure_gait(result.trajectory, scene.period, scene.run.measure_periods, scene.run.steady_tol,
-                            wave_direction=travel_sign(scene.actuation))
+                            wave_direction=travel_sign(scene.actuation), gravity=scene_gravity(scene))
     return Measurement(result, gait, summary(result, gait))

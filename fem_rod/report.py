@@ -81,7 +81,7 @@ def summary(result: Result, gait: Optional[GaitMetrics]) -> dict:
     keys = ("stride", "stride_per_period", "travel_direction", "efficiency", "shape_ratio", "max_curvature",
             "curvature_amplitude", "amplitude_to_wavelength", "curvature_wave_direction", "speed",
             "mean_velocity", "thrust", "drag", "muscle_power", "periodic", "steady", "periodicity_residual",
-            "drift_estimate",
+            "drift_estimate", "wavelength", "frequency", "wave_speed_body", "slip", "cost_of_transport",
             "periods_measured", "window", "notes")
     if gait is None or static:   # a static solve has no gait, whatever was measured
         out.update({k: None for k in keys})

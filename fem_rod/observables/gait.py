@@ -81,6 +81,12 @@ class GaitMetrics:
     drift_estimate: Optional[float]
     per_period: list[PeriodMetrics] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    # The body wave and its cost (fem_rod.observables.waves, docs/actuation.md §8).
+    frequency: Optional[float] = None
+    wavelength: Optional[float] = None
+    wave_speed_body: Optional[float] = None
+    slip: Optional[float] = None
+    cost_of_transport: Optional[float] = None
 
     def to_dict(self) -> dict:
         out = asdict(self)
@@ -109,12 +115,13 @@ def bending_curvature(traj: Trajectory) -> np.ndarray:
 
 
 def measure_gait(traj: Trajectory, period: float, measure_periods: int, steady_tol: float = 1e-3,
-                 max_multiple: int = 4, wave_direction: int = 1) -> GaitMetrics:
+                 max_multiple: int = 4, wave_direction: int = 1, gravity: Optional[float] = None) -> GaitMetrics:
     """All observables of MODEL.md §9 over the last ``measure_periods`` periods.
 
     ``wave_direction``: +1 when the torque wave travels tail to head, -1 head to tail
     (``travel_sign(scene.actuation)``); strides and the curvature-wave direction are
-    signed relative to it.
+    signed relative to it. ``gravity``: g~ = g L/c² (:func:`fem_rod.observables.waves.scene_gravity`)
+    for the cost of transport (None: not reported).
     """
     if wave_direction not in (1, -1):
         raise ValueError(f"wave_direction = {wave_direction!r}: must be +1 (tail to head) or -1 (head to tail)")
@@ -177,7 +184,12 @@ def measure_gait(traj: Trajectory, period: float, measure_periods: int, steady_t
     if rho1 is None:
         notes.append("fewer than two periods recorded: periodicity not checked")
 
+    from fem_rod.observables.waves import body_wave
+
+    wave = body_wave(s, window.t, curvature, speed, power, gravity, wave_direction)
     return GaitMetrics(
+        frequency=wave.frequency, wavelength=wave.wavelength, wave_speed_body=wave.wave_speed_body,
+        slip=wave.slip, cost_of_transport=wave.cost_of_transport,
         period=period, window=(t_start, t_end), periods_measured=measured,
         stride=float(np.mean(strides)), stride_per_period=strides,
         mean_velocity=mean_velocity.tolist(), speed=speed, travel_direction=travel_direction,

@@ -54,6 +54,7 @@ except ImportError:  # scipy < 1.11 keeps it in the nonlin module (and warns tha
         from scipy.optimize.nonlin import NoConvergence
 
 from fem_rod.observables.gait import GaitMetrics, measure_gait
+from fem_rod.observables.waves import scene_gravity
 from fem_rod.physics.actuation import travel_sign
 from fem_rod.scene.model import Scene
 from fem_rod.simulation import Result, advance, simulate
@@ -261,7 +262,8 @@ def shoot_cycle(scene: Scene, solver: str = "box", tol: float = 1e-8, max_evalua
                     extras={"transient_periods": scene.run.periods, "map_evaluations": evaluations})
     gait = None
     if status == "completed":
-        gait = measure_gait(traj, period, periods, scene.run.steady_tol, wave_direction=travel_sign(scene.actuation))
+        gait = measure_gait(traj, period, periods, scene.run.steady_tol, wave_direction=travel_sign(scene.actuation),
+                            gravity=scene_gravity(scene))
     return SteadyState(result, gait, residual_at_star, transient_residual, converged and status == "completed",
                        evaluations, message, history, x_star)
 
