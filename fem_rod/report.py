@@ -77,6 +77,7 @@ def summary(result: Result, gait: Optional[GaitMetrics]) -> dict:
         "tip_position": _finite_list(traj["r"][-1, -1]),
         "tail_position": _finite_list(traj["r"][-1, 0]),
         "tip_displacement": _finite_list(traj["r"][-1, -1] - traj["r"][0, -1]),
+        "hooks": result.extras.get("hooks"),   # names of the Python hooks / controller of the run, if any
     }
     keys = ("stride", "stride_per_period", "travel_direction", "efficiency", "shape_ratio", "max_curvature",
             "curvature_amplitude", "amplitude_to_wavelength", "curvature_wave_direction", "speed",

@@ -206,7 +206,9 @@ def simulate(scene: Scene, solver: str | RodSolver = "box", progress: bool = Fal
     saver.remove()
     stats.newton_iterations = getattr(rod, "newton_iterations", 0)
     stats.wall_time_s = wallclock.perf_counter() - started
-    return Result(scene, rod.name, recorder.trajectory(), stats, status, message)
+    hooks = getattr(rod, "hooks", None)   # Python hooks and controllers are recorded by name
+    extras = {"hooks": hooks.hooks.names()} if hooks is not None else {}
+    return Result(scene, rod.name, recorder.trajectory(), stats, status, message, extras)
 
 
 ADAPTIVE_SAFETY, ADAPTIVE_SHRINK, ADAPTIVE_GROW = 0.9, 0.3, 2.0

@@ -128,6 +128,8 @@ def as_components(actuation: Actuation) -> list[ActuationComponent]:
     """The actuation as a list of components: its own, or the single wave as one (two with out_of_plane)."""
     if actuation.components is not None:
         return list(actuation.components)
+    if actuation.controller is not None:   # the controller replaces the single wave
+        return []
     common = dict(shape="wave", mode=actuation.mode, amplitude=actuation.amplitude, n_w=actuation.n_w,
                   phase=actuation.phase, direction=actuation.direction, envelope=actuation.envelope,
                   ramp_periods=actuation.ramp_periods)
@@ -197,13 +199,23 @@ def composed_loads(actuation: Actuation, body: Body, s: np.ndarray, t: float) ->
     period = actuation.period
     for component in as_components(actuation):
         value, rate = component_value(component, s, t, period)
-        column = AXIS_INDEX[component.axis]
-        if component.mode == "torque":
-            torque[:, column] += value
-        elif component.mode == "active_moment":
-            active[:, column] += value
-        elif component.mode == "curvature":
-            active[:, column] += body.EI * value
-        else:
-            active[:, column] += body.EI * (value + body.alpha * rate)
+        add_mode_loads(active, torque, component.mode, component.axis, value, rate, body)
     return active, torque
+
+
+def add_mode_loads(active: np.ndarray, torque: np.ndarray, mode: str, axis: str, value: np.ndarray,
+                   rate: Optional[np.ndarray], body: Body) -> None:
+    """Add one scalar actuation field ``value`` (and its rate, for ``damped_curvature``) in ``mode``
+    about ``axis`` to the local (M_act, Q) arrays (the table of docs/actuation.md §1)."""
+    column = AXIS_INDEX[axis]
+    if mode == "torque":
+        torque[:, column] += value
+    elif mode == "active_moment":
+        active[:, column] += value
+    elif mode == "curvature":
+        active[:, column] += body.EI * value
+    elif mode == "damped_curvature":
+        active[:, column] += body.EI * (value + body.alpha * rate)
+    else:
+        raise ValueError(f"unknown actuation mode {mode!r}; allowed: torque, active_moment, curvature, "
+                         f"damped_curvature")

@@ -196,6 +196,27 @@ class ActuationComponent(StrictModel):
         return self.n_w * self.speed if self.shape == "wave" else 0.0
 
 
+class ProprioceptiveControl(StrictModel):
+    """The built-in proprioceptive controller (docs/actuation.md §6, :mod:`fem_rod.control`)."""
+
+    mode: ActuationMode = Field("curvature", description="what the activation drives (as a component's mode)")
+    axis: Literal["b", "n"] = "b"
+    amplitude: float = Field(5.0, ge=-1e7, le=1e7, description="A: the activation of a switched unit, in the mode's unit")
+    segments: int = Field(12, ge=2, le=1000, description="number of units along the body")
+    field_offset: float = Field(0.0, ge=-1.0, le=1.0, description="δ: start of a unit's receptive field from its "
+                                                                 "centre, body lengths (> 0 ahead, towards the head)")
+    field_length: float = Field(0.1, gt=0, le=1.0, description="ℓ: length of the receptive field, body lengths")
+    threshold: float = Field(1.0, gt=0, le=1e6, description="θ: sensed curvature (1/L) that switches a unit")
+    switch: Literal["hysteresis", "sigmoid"] = Field("hysteresis", description="bistable switch or tanh(K/θ)")
+    head: Literal["pacemaker", "self"] = Field("self", description="the head units: a square-wave pacemaker of "
+                                                                   "head_frequency, or a self-oscillator")
+    head_fraction: float = Field(0.1, ge=0, le=0.5, description="the head region, body lengths from s = 1")
+    head_frequency: float = Field(1.0, gt=0, le=1e3, description="pacemaker frequency, 1/time")
+    head_threshold: float = Field(3.0, gt=0, le=1e6, description="self-oscillating head: the curvature (1/L) it bends "
+                                                                 "to before it switches")
+    muscle_time: float = Field(0.1, ge=0, le=1e3, description="τ_m: the activation relaxes to its switch in this time")
+
+
 # Fields of the single-wave [actuation] table that a list of components replaces.
 SINGLE_WAVE_FIELDS = ("mode", "amplitude", "phase", "envelope", "ramp_periods", "out_of_plane")
 
@@ -231,6 +252,9 @@ class Actuation(StrictModel):
                           "the wave there (a local phase of π), allowed on purpose")
     ramp_periods: float = Field(0.0, ge=0, le=1e4, description="smooth start: amplitude ramps up over this many periods")
     out_of_plane: float = Field(0.0, ge=-1e3, le=1e3, description="3D only: amplitude ratio of a torque about n")
+    controller: Optional[ProprioceptiveControl] = Field(
+        None, description="the built-in proprioceptive controller ([actuation.controller]); it replaces the "
+                          "single wave and adds to the components")
     components: Optional[list[ActuationComponent]] = Field(
         None, description="a list of components that add up ([[actuation.components]], docs/actuation.md); "
                           "it replaces the single wave (n_w and direction then set the period and the "
@@ -256,20 +280,20 @@ class Actuation(StrictModel):
         problem = _envelope_problem(self.envelope)
         if problem:
             raise ValueError(problem)
-        if self.components is not None:
-            if not self.components:
-                raise ValueError("actuation.components is empty: give at least one [[actuation.components]] "
-                                 "table, or leave the list out for the single wave")
+        if self.components is not None and not self.components:
+            raise ValueError("actuation.components is empty: give at least one [[actuation.components]] "
+                             "table, or leave the list out for the single wave")
+        if self.components is not None or self.controller is not None:
             clash = [name for name in SINGLE_WAVE_FIELDS if getattr(self, name) != type(self).model_fields[name].default]
             if clash:
                 raise ValueError(f"actuation: {', '.join(clash)} belong to the single wave; with "
-                                 f"[[actuation.components]] give them per component")
+                                 f"[[actuation.components]] or [actuation.controller] give them per component")
         return self
 
     @property
     def is_single_wave(self) -> bool:
         """The paper's one wave in one of the original three modes (its own code path, bit for bit)."""
-        return self.components is None and self.mode != "damped_curvature"
+        return self.components is None and self.controller is None and self.mode != "damped_curvature"
 
     @property
     def period(self) -> float:

@@ -12,24 +12,29 @@ from fem_rod.solvers.base import RodSolver, StepFailure, StepReport, Unsupported
 SOLVERS = ("box", "fem")
 
 
-def make_solver(name: str, scene: Scene, external_loads=None) -> RodSolver:
+def make_solver(name: str, scene: Scene, external_loads=None, hooks=None) -> RodSolver:
     """The solver ``name`` for ``scene``; ``external_loads``: extra distributed loads
-    (:class:`fem_rod.solvers.hooks.DistributedLoads`, FEM solvers only for now)."""
+    (:class:`fem_rod.solvers.hooks.DistributedLoads`, FEM solvers only); ``hooks``: Python
+    actuation, explicit loads and a controller (:class:`fem_rod.solvers.hooks.Hooks`, both solvers)."""
     if name == "box":
         if external_loads is not None:
-            raise UnsupportedScene(["external_loads: the box solver takes no extra distributed loads yet "
-                                    "(the fem solver does)"], "solver options")
+            raise UnsupportedScene(["external_loads: the box solver takes no extra distributed loads of (s, t) "
+                                    "(the fem solver does); pass hooks=Hooks(loads=ExplicitLoads(...))"],
+                                   "solver options")
         if scene.dim == 2:
-            from fem_rod.solvers.box.planar import PlanarBoxSolver
+            from fem_rod.solvers.box.planar import PlanarBoxSolver as BoxSolver
+        else:
+            from fem_rod.solvers.box.spatial import SpatialBoxSolver as BoxSolver
+        rod = BoxSolver(scene)
+        if hooks is not None:
+            from fem_rod.solvers.hooks import make_driver
 
-            return PlanarBoxSolver(scene)
-        from fem_rod.solvers.box.spatial import SpatialBoxSolver
-
-        return SpatialBoxSolver(scene)
+            rod.hooks = make_driver(scene, hooks, rod.s)
+        return rod
     if name == "fem":
         from fem_rod.solvers.fem import make_fem_solver
 
-        return make_fem_solver(scene, external_loads)
+        return make_fem_solver(scene, external_loads, hooks)
     raise ValueError(f"unknown solver {name!r}; allowed: {', '.join(SOLVERS)}")
 
 

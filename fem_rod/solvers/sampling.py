@@ -56,8 +56,9 @@ def to_global(frames: np.ndarray, local: np.ndarray) -> np.ndarray:
     return np.einsum("nij,ni->nj", frames, local)
 
 
-def complete_sample(primal: PrimalFields, scene: Scene, static: bool = False) -> Sample:
-    """The full :class:`Sample` (every name of ``SAMPLE_FIELDS``) from a solver's primal fields."""
+def complete_sample(primal: PrimalFields, scene: Scene, static: bool = False, muscles=None) -> Sample:
+    """The full :class:`Sample` (every name of ``SAMPLE_FIELDS``) from a solver's primal fields;
+    ``muscles``: the local (M_act, Q) at the nodes when Python hooks add to the scene's (else computed)."""
     frames, velocity = primal.frames, primal.V
     tangent = frames[:, 0]
     normal = frames[:, 1] if scene.dim == 2 else in_plane_normal(tangent)
@@ -70,7 +71,8 @@ def complete_sample(primal: PrimalFields, scene: Scene, static: bool = False) ->
         force = (stretch * f_t)[:, None] * tangent + (stretch * f_n)[:, None] * normal
         if scene.dim == 3 and ground.support_damping > 0:   # the plane carries the body (MODEL.md §4)
             force[:, 2] -= stretch * ground.support_damping * velocity[:, 2]
-    active_local, torque_local = muscle_loads(scene.actuation, scene.body, primal.s, primal.t)
+    active_local, torque_local = (muscle_loads(scene.actuation, scene.body, primal.s, primal.t) if muscles is None
+                                  else muscles)
     torque = stretch[:, None] ** scene.body.moment_powers[1] * to_global(frames, torque_local)
     active = to_global(frames, active_local)
     fields = {
@@ -86,6 +88,7 @@ def complete_sample(primal: PrimalFields, scene: Scene, static: bool = False) ->
         "Q": torque,
         "F": force,
         "eps": primal.eps,
-        "muscle_power": muscle_power(scene.actuation, primal.omega, torque, active, primal.Omega_dot),
+        "muscle_power": (muscle_power(scene.actuation, primal.omega, torque, active, primal.Omega_dot) if muscles is None
+                         else np.einsum("ni,ni->n", active, primal.Omega_dot) + np.einsum("ni,ni->n", primal.omega, torque)),
     }
     return Sample(primal.t, fields)

@@ -45,6 +45,9 @@ class BoxLevels:
         self._dt_previous: float | None = None
         self.time = 0.0
         self.newton_iterations = 0
+        from fem_rod.solvers.hooks import make_driver
+
+        self.hooks = make_driver(scene, None, self.s)   # the scene's controller; make_solver adds Python hooks
 
     def _parameters(self, scene) -> np.ndarray:
         """The parameter vector of the box rows (``self.equations.P_*``) shared by both models;
@@ -74,10 +77,15 @@ class BoxLevels:
         """Parameters only one model has (none by default)."""
 
     def get_state(self) -> dict:
-        return pack_levels(self._levels, {"time": self.time, "newton_iterations": self.newton_iterations,
-                                          "dt_previous": np.nan if self._dt_previous is None else self._dt_previous})
+        state = pack_levels(self._levels, {"time": self.time, "newton_iterations": self.newton_iterations,
+                                           "dt_previous": np.nan if self._dt_previous is None else self._dt_previous})
+        if self.hooks is not None:
+            state.update(self.hooks.state())
+        return state
 
     def set_state(self, state: dict) -> None:
+        if self.hooks is not None:
+            self.hooks.set_state(state)
         self._levels = unpack_levels(state, self.level_type)
         self.time = float(state["time"])
         self.newton_iterations = int(state["newton_iterations"])
@@ -110,3 +118,29 @@ class BoxLevels:
         chain = self._chain(level)
         head_at = end_conditions.end_position(head, self._end_starts["head"], level.t, False)
         return head_at - (chain[-1] - chain[0])
+
+    # -- Python hooks and controllers (fem_rod.solvers.hooks) ------------
+    def _hook_muscles(self, t: float, prepare: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(M_act at the nodes, Q at the midpoints), local (n, 3), of the hooks at ``t``; ``prepare``:
+        first let them see the last accepted level (at the start of a step)."""
+        if prepare:
+            self.hooks.prepare(self)
+        return self.hooks.muscles(self.s, self.s_mid, t)
+
+    def _hook_cell_loads(self, t: float) -> np.ndarray | None:
+        """The explicit loads at the cell midpoints, global: (N-1, 3) [f_x, f_y, q_z] in the plane,
+        (N-1, 6) [f, q] in 3D; None without them."""
+        if self.hooks is None or self.hooks.hooks.loads is None:
+            return None
+        force, couple = self.hooks.loads(self.s_mid, t)
+        zeros = np.zeros((self.s_mid.size, 3))
+        force = zeros if force is None else force
+        couple = zeros if couple is None else couple
+        if self.dim == 2:
+            return np.column_stack([force[:, 0], force[:, 1], couple[:, 2]])
+        return np.concatenate([force, couple], axis=1)
+
+    def _sampled_muscles(self, muscles: tuple[np.ndarray, np.ndarray], t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The scene's (M_act, Q) at the nodes plus the hooks' (as the step to ``t`` applied them)."""
+        hook_active, hook_torque = self.hooks.muscles(self.s, self.s, t)
+        return muscles[0] + hook_active, muscles[1] + hook_torque

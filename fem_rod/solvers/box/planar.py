@@ -120,7 +120,11 @@ class PlanarBoxSolver(BoxLevels):
     def _actuation(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(M_act,b at nodes, Q_b at cell midpoints) at time ``t`` (:func:`fem_rod.physics.actuation.muscle_loads`)."""
         act, body = self.scene.actuation, self.scene.body
-        return muscle_loads(act, body, self.s, t)[0][:, 2], muscle_loads(act, body, self.s_mid, t)[1][:, 2]
+        active, torque = muscle_loads(act, body, self.s, t)[0][:, 2], muscle_loads(act, body, self.s_mid, t)[1][:, 2]
+        if self.hooks is not None:   # Python hooks and controllers: once per step, from the accepted level
+            hook_active, hook_torque = self._hook_muscles(t, prepare=True)
+            active, torque = active + hook_active[:, 2], torque + hook_torque[:, 2]
+        return active, torque
 
     # -- stepping ------------------------------------------------------
     def try_step(self, t_new: float) -> StepReport:
@@ -153,7 +157,7 @@ class PlanarBoxSolver(BoxLevels):
         numerics = self.scene.numerics
         y_new, status, iterations, residual, newton_step = eq.solve_step(
             history, strain_history, active, torque, par, guess, numerics.newton_tol, numerics.residual_tol,
-            numerics.newton_max_iter, 1.0 / 64.0)
+            numerics.newton_max_iter, 1.0 / 64.0, self._hook_cell_loads(t_new))
         report = step_report(status, iterations, residual, newton_step, numerics.newton_max_iter)
         self.newton_iterations += report.iterations
         if not report.converged:
@@ -237,7 +241,10 @@ class PlanarBoxSolver(BoxLevels):
         frames = planar_frames(y[:, THETA])
         tangent, normal, binormal = frames[:, 0], frames[:, 1], frames[:, 2]
         par = self._par
-        active = muscle_loads(self.scene.actuation, self.scene.body, self.s, level.t)[0][:, 2] + self._natural_moment
+        muscles = muscle_loads(self.scene.actuation, self.scene.body, self.s, level.t)
+        if self.hooks is not None:
+            muscles = self._sampled_muscles(muscles, level.t)
+        active = muscles[0][:, 2] + self._natural_moment
         moment = moment_component(par[eq.P_EI], y[:, CURV], rate[:, CURV], par[eq.P_ALPHA], active)
         velocity = np.zeros_like(tangent) if self.static else y[:, V_TAN, None] * tangent + y[:, V_NOR, None] * normal
         primal = PrimalFields(
@@ -245,4 +252,4 @@ class PlanarBoxSolver(BoxLevels):
             T=y[:, T_TAN, None] * tangent + y[:, T_NOR, None] * normal, M=moment[:, None] * binormal,
             Omega=y[:, CURV, None] * binormal, Omega_dot=rate[:, CURV, None] * binormal,
             omega=rate[:, THETA, None] * binormal, eps=level.eps.copy())
-        return complete_sample(primal, self.scene, self.static)
+        return complete_sample(primal, self.scene, self.static, muscles if self.hooks is not None else None)

@@ -75,12 +75,15 @@ def nodal_moment(curvature, curvature_history, active, par):
 
 
 @numba.njit(cache=True)
-def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac_right, with_jacobian):
+def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac_right, with_jacobian,
+             load=None):
     """The six box equations of one cell, and their derivatives by the two nodes.
 
     Each row is a difference term over ``Δs`` plus a function ``G(u)`` of the
     cell means ``u = (y_l + y_r)/2`` (the rates are linear in ``u``), so
-    ``∂R/∂y_l = -D/Δs + ½ ∂G/∂u`` and ``∂R/∂y_r = D/Δs + ½ ∂G/∂u``.
+    ``∂R/∂y_l = -D/Δs + ½ ∂G/∂u`` and ``∂R/∂y_r = D/Δs + ½ ∂G/∂u``. ``load``: an explicit
+    extra force (global x, y) and couple (z) per unstretched length on the cell (Python hooks,
+    docs/actuation.md §7), the force turned into the cell's mean frame like gravity.
     """
     ds, c0, mass = par[P_DS], par[P_C0], par[P_MASS]
     eps_slope = strain_slope(par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0)
@@ -123,6 +126,15 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     out[3] = (yr[3] - yl[3]) / ds + kb * vt - e * w
     out[4] = (yr[4] - yl[4]) / ds - kb
     out[5] = (mr - ml) / ds + e_pt * tn + e_pq * torque
+    load_t = load_n = 0.0
+    if load is not None:
+        theta = 0.5 * (yl[4] + yr[4])
+        cos_t, sin_t = np.cos(theta), np.sin(theta)
+        load_t = load[0] * cos_t + load[1] * sin_t
+        load_n = -load[0] * sin_t + load[1] * cos_t
+        out[0] += load_t
+        out[1] += load_n
+        out[5] += load[2]
     if not with_jacobian:
         return
     g = np.zeros((N_FIELDS, N_FIELDS))  # ∂G/∂u
@@ -154,6 +166,9 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     de_pq = p_q * e ** (p_q - 1) if p_q > 0 else 0.0
     g[5, 0] = eps_slope * (de_pt * tn + de_pq * torque)
     g[5, 1] = e_pt
+    if load is not None:
+        g[0, 4] += load_n
+        g[1, 4] -= load_t
     for i in range(N_FIELDS):
         for j in range(N_FIELDS):
             jac_left[i, j] = 0.5 * g[i, j]
@@ -199,13 +214,14 @@ def end_rows(y, h, active, par, base, out, jac):
 
 
 @numba.njit(cache=True)
-def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian):
+def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, loads=None):
     """Residual ``rhs`` (flat, rows ordered tail BC, boxes, head BC) and band matrix ``ab``.
 
     ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`).
 
     ``h``/``he``: history parts of ∂y/∂t and ∂ε/∂t at the nodes (∂y/∂t = c0 y + h);
-    ``active``: M_act at the nodes; ``torque``: Q_b at the cell midpoints.
+    ``active``: M_act at the nodes; ``torque``: Q_b at the cell midpoints; ``loads`` (N-1, 3):
+    explicit extra loads of the cells (global f_x, f_y and q_z), or None.
     """
     n_nodes = y.shape[0]
     offset = BAND_OFFSET
@@ -223,8 +239,12 @@ def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian):
     jac_right = np.empty((N_FIELDS, N_FIELDS))
     for k in range(last):
         row0 = TAIL_ROWS + N_FIELDS * k
-        box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
-                 torque[k], par, out, jac_left, jac_right, with_jacobian)
+        if loads is None:
+            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
+                     torque[k], par, out, jac_left, jac_right, with_jacobian)
+        else:
+            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
+                     torque[k], par, out, jac_left, jac_right, with_jacobian, loads[k])
         for i in range(N_FIELDS):
             rhs[row0 + i] = out[i]
         if not with_jacobian:
@@ -239,7 +259,7 @@ def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian):
 
 
 @numba.njit(cache=True)
-def solve_step(history, strain_history, active, torque, par, y0, tol, residual_tol, max_iter, min_step):
+def solve_step(history, strain_history, active, torque, par, y0, tol, residual_tol, max_iter, min_step, loads=None):
     """Newton solve of one time step (pattern and convergence test of :mod:`fem_rod.solvers.newton`).
 
     Returns (y, status, iterations, scaled residual, scaled full Newton step).
@@ -247,7 +267,7 @@ def solve_step(history, strain_history, active, torque, par, y0, tol, residual_t
     ab, rhs, delta, ipiv, ints, weights = newton.workspace(y0.size, BANDS[0], BANDS[1])
     y = y0.copy()
     trial = np.empty_like(y)
-    assemble(y, history, strain_history, active, torque, par, ab, rhs, True)
+    assemble(y, history, strain_history, active, torque, par, ab, rhs, True, loads)
     norm = newton.norm(rhs)
     residual, newton_step = np.inf, np.inf
     for iteration in range(1, max_iter + 1):
@@ -258,7 +278,7 @@ def solve_step(history, strain_history, active, torque, par, y0, tol, residual_t
         step = 1.0
         while True:
             newton.trial_point(y, delta, step, trial)
-            assemble(trial, history, strain_history, active, torque, par, ab, rhs, False)
+            assemble(trial, history, strain_history, active, torque, par, ab, rhs, False, loads)
             trial_norm = newton.norm(rhs)
             if newton.line_search_done(trial_norm, norm, step, min_step):
                 break
@@ -267,6 +287,6 @@ def solve_step(history, strain_history, active, torque, par, y0, tol, residual_t
                                                              residual_tol)
         if status >= 0:
             return y, status, iteration, residual, newton_step
-        assemble(y, history, strain_history, active, torque, par, ab, rhs, True)
+        assemble(y, history, strain_history, active, torque, par, ab, rhs, True, loads)
         norm = newton.norm(rhs)
     return y, newton.MAX_ITER, max_iter, residual, newton_step

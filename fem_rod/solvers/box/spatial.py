@@ -107,7 +107,11 @@ class SpatialBoxSolver(BoxLevels):
         """(M_act at nodes (N, 3), Q at cell midpoints (N-1, 3)), local components
         (:func:`fem_rod.physics.actuation.muscle_loads`)."""
         act, body = self.scene.actuation, self.scene.body
-        return muscle_loads(act, body, self.s, t)[0], muscle_loads(act, body, self.s_mid, t)[1]
+        active, torque = muscle_loads(act, body, self.s, t)[0], muscle_loads(act, body, self.s_mid, t)[1]
+        if self.hooks is not None:   # Python hooks and controllers: once per step, from the accepted level
+            hook_active, hook_torque = self._hook_muscles(t, prepare=True)
+            active, torque = active + hook_active, torque + hook_torque
+        return active, torque
 
     # -- end conditions and loads ---------------------------------------
     def _set_ends_and_loads(self, par: np.ndarray, t: float) -> None:
@@ -176,7 +180,7 @@ class SpatialBoxSolver(BoxLevels):
         numerics = self.scene.numerics
         y_new, status, iterations, residual, newton_step = eq.solve_step(
             history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, guess,
-            numerics.newton_tol, numerics.residual_tol, numerics.newton_max_iter, 1.0 / 64.0)
+            numerics.newton_tol, numerics.residual_tol, numerics.newton_max_iter, 1.0 / 64.0, self._hook_cell_loads(t_new))
         report = step_report(status, iterations, residual, newton_step, numerics.newton_max_iter)
         self.newton_iterations += report.iterations
         if not report.converged:
@@ -220,7 +224,10 @@ class SpatialBoxSolver(BoxLevels):
         C = frames(y[:, eq.BETA])
         glob = lambda local: to_global(C, local)  # noqa: E731
         par = self._par
-        active = muscle_loads(self.scene.actuation, self.scene.body, self.s, level.t)[0] + self._natural_moment
+        muscles = muscle_loads(self.scene.actuation, self.scene.body, self.s, level.t)
+        if self.hooks is not None:
+            muscles = self._sampled_muscles(muscles, level.t)
+        active = muscles[0] + self._natural_moment
         stiff = np.array([par[eq.P_GJ], par[eq.P_EI], par[eq.P_EI]])
         curvature, curvature_rate = y[:, eq.CURVATURE], rate[:, eq.CURVATURE]
         moment = moment_component(stiff, curvature, curvature_rate, par[eq.P_ALPHA], active)
@@ -229,4 +236,4 @@ class SpatialBoxSolver(BoxLevels):
             V=np.zeros((self.s.size, 3)) if self.static else glob(y[:, eq.VELOCITY]), T=glob(y[:, eq.TENSION]),
             M=glob(moment), Omega=glob(curvature), Omega_dot=glob(curvature_rate), omega=glob(level.omega),
             eps=level.eps.copy())
-        return complete_sample(primal, self.scene, self.static)
+        return complete_sample(primal, self.scene, self.static, muscles if self.hooks is not None else None)

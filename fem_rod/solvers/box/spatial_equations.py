@@ -146,8 +146,9 @@ def nodal_angular_velocities(y, beta_past, omega_coef):
 
 
 @numba.njit(cache=True)
-def cell_terms(z, data, par, out):
-    """G(ū, ω̄): every term of the 13 box rows except the differences (``z = [ū, ω̄]``)."""
+def cell_terms(z, data, par, out, load=None):
+    """G(ū, ω̄): every term of the 13 box rows except the differences (``z = [ū, ω̄]``); ``load``:
+    an explicit extra force and couple per unstretched length (global, 6 values) or None."""
     ds, c0, mass = par[P_DS], par[P_C0], par[P_MASS]
     alpha, rotary = par[P_ALPHA], par[P_ROTARY]
     tt, tn, tb = z[0], z[1], z[2]
@@ -215,6 +216,16 @@ def cell_terms(z, data, par, out):
     out[10] = kn * mb - kb * mn + e_pq * data[D_TORQUE] - rotary * twist_rate
     out[11] = kb * mt - kt * mb - e_pt * tb + e_pq * data[D_TORQUE + 1] - rotary * wt * wb
     out[12] = kt * mn - kn * mt + e_pt * tn + e_pq * data[D_TORQUE + 2] + rotary * wt * wn
+    if load is not None:   # C(β̄) f / |β̄|², C(β̄) q / |β̄|²: the global loads in the cell's mean frame
+        scale = 1.0 / (b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3)
+        for offset, row in ((0, 0), (3, 10)):
+            gx, gy, gz = load[offset], load[offset + 1], load[offset + 2]
+            out[row] += scale * ((b0 * b0 + b1 * b1 - b2 * b2 - b3 * b3) * gx + 2.0 * (b1 * b2 + b0 * b3) * gy
+                                 + 2.0 * (b1 * b3 - b0 * b2) * gz)
+            out[row + 1] += scale * (2.0 * (b1 * b2 - b0 * b3) * gx + (b0 * b0 - b1 * b1 + b2 * b2 - b3 * b3) * gy
+                                     + 2.0 * (b2 * b3 + b0 * b1) * gz)
+            out[row + 2] += scale * (2.0 * (b1 * b3 + b0 * b2) * gx + 2.0 * (b2 * b3 - b0 * b1) * gy
+                                     + (b0 * b0 - b1 * b1 - b2 * b2 + b3 * b3) * gz)
 
 
 @numba.njit(cache=True)
@@ -278,13 +289,14 @@ def end_rows(y, moment, slopes, par, base, out, jac):
 
 @numba.njit(cache=True)
 def assemble(y, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par,
-             ab, rhs, with_jacobian):
+             ab, rhs, with_jacobian, loads=None):
     """Residual ``rhs`` (flat; rows: tail BC, boxes, head BC) and band matrix ``ab``.
 
     ``history``/``strain_history``/``twist_history``: history parts of the BDF rates of
     ``y``, ``ε`` and ``ω_τ`` at the nodes (``∂y/∂t = c0 y + h``); ``beta_past`` (2, N, 4) the
     frames of the two previous levels, ``omega_coef = [a1/Δt, a2/Δt]``; ``active`` (N, 3)
-    the active moment at the nodes, ``torque`` (N-1, 3) Q at the cell midpoints (local).
+    the active moment at the nodes, ``torque`` (N-1, 3) Q at the cell midpoints (local); ``loads``
+    (N-1, 6): explicit extra force and couple of the cells (global), or None.
     ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`).
     """
     n_nodes = y.shape[0]
@@ -343,7 +355,10 @@ def assemble(y, history, strain_history, beta_past, omega_coef, twist_history, a
         data[D_TWIST_HISTORY] = 0.5 * (twist_history[k] + twist_history[k + 1])
         for i in range(N_FIELDS):
             z[i] = 0.5 * (y[k, i] + y[k + 1, i])
-        cell_terms(z, data, par, g)
+        if loads is None:
+            cell_terms(z, data, par, g)
+        else:
+            cell_terms(z, data, par, g, loads[k])
         row0 = TAIL_ROWS + N_FIELDS * k
         for i in range(K_TAN):
             rhs[row0 + i] = (y[k + 1, i] - y[k, i]) / ds + g[i]
@@ -355,7 +370,10 @@ def assemble(y, history, strain_history, beta_past, omega_coef, twist_history, a
             for i in range(N_CELL_INPUTS):
                 z_c[i] = z[i]
             z_c[j] += 1j * COMPLEX_STEP
-            cell_terms(z_c, data, par, g_c)
+            if loads is None:
+                cell_terms(z_c, data, par, g_c)
+            else:
+                cell_terms(z_c, data, par, g_c, loads[k])
             for i in range(N_FIELDS):
                 g_z[i, j] = g_c[i].imag / COMPLEX_STEP
         for i in range(N_FIELDS):
@@ -376,7 +394,7 @@ def assemble(y, history, strain_history, beta_past, omega_coef, twist_history, a
 
 @numba.njit(cache=True)
 def solve_step(history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, y0, tol,
-               residual_tol, max_iter, min_step):
+               residual_tol, max_iter, min_step, loads=None):
     """Newton solve of one time step (pattern and convergence test of :mod:`fem_rod.solvers.newton`).
 
     Returns (y, status, iterations, scaled residual, scaled full Newton step).
@@ -385,7 +403,7 @@ def solve_step(history, strain_history, beta_past, omega_coef, twist_history, ac
     y = y0.copy()
     trial = np.empty_like(y)
     assemble(y, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, ab, rhs,
-             True)
+             True, loads)
     norm = newton.norm(rhs)
     residual, newton_step = np.inf, np.inf
     for iteration in range(1, max_iter + 1):
@@ -397,7 +415,7 @@ def solve_step(history, strain_history, beta_past, omega_coef, twist_history, ac
         while True:
             newton.trial_point(y, delta, step, trial)
             assemble(trial, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par,
-                     ab, rhs, False)
+                     ab, rhs, False, loads)
             trial_norm = newton.norm(rhs)
             if newton.line_search_done(trial_norm, norm, step, min_step):
                 break
@@ -407,6 +425,6 @@ def solve_step(history, strain_history, beta_past, omega_coef, twist_history, ac
         if status >= 0:
             return y, status, iteration, residual, newton_step
         assemble(y, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, ab, rhs,
-                 True)
+                 True, loads)
         norm = newton.norm(rhs)
     return y, newton.MAX_ITER, max_iter, residual, newton_step

@@ -48,14 +48,17 @@ class FemStepping:
     dim: int
 
     # -- set-up --------------------------------------------------------
-    def _set_up(self, scene, external_loads=None) -> None:
+    def _set_up(self, scene, external_loads=None, hooks=None) -> None:
         """Mesh of the material line (``N - 1`` cells), the solver's spaces, forms and SNES, the start."""
+        from fem_rod.solvers.hooks import make_driver
+
         self.scene = scene
         self.static = end_conditions.is_static(scene)
         self.scheme = get_scheme(scene.numerics.scheme)
         self.external_loads = external_loads
         n_nodes = scene.numerics.N
         self.s = np.linspace(0.0, 1.0, n_nodes)
+        self.hooks = make_driver(scene, hooks, self.s)   # Python hooks and the scene's controller
         self.mesh = compat.create_interval(n_nodes - 1)
         self.model = self._model(scene)
         self._build_spaces()
@@ -96,7 +99,7 @@ class FemStepping:
         self.wave = compat.function(self._wave_space)
         self._wave_points = self._wave_space.tabulate_dof_coordinates()[:, 0].copy()
         self._load_points = self._load_space.tabulate_dof_coordinates()[:, 0].copy()
-        single = act is None or act.is_single_wave
+        single = (act is None or act.is_single_wave) and (self.hooks is None or not self.hooks.hooks.drives_muscles)
         # Composed actuation (docs/actuation.md): M_act and Q as P1 fields of local components, set each step.
         self._muscle_fields = None if single else (compat.function(self._load_space), compat.function(self._load_space))
         muscles = Muscles(self.wave, self._constant(0.0 if act is None else moment_scale(act, body)),
@@ -143,11 +146,16 @@ class FemStepping:
         """Wave, end loads, gravity and extra loads at time (or load factor) ``t``."""
         scene, c = self.scene, self.c
         factor = end_conditions.load_factor(scene, t)
+        if self.hooks is not None:
+            self.hooks.prepare(self)
         if self._muscle_fields is not None:
             active, torque = muscle_loads(scene.actuation, scene.body, self._load_points, t)
+            if self.hooks is not None:
+                hook_active, hook_torque = self.hooks.muscles(self._load_points, self._load_points, t)
+                active, torque = active + hook_active, torque + hook_torque
             for function, values in zip(self._muscle_fields, (active, torque)):
                 function.x.array[:] = (values[:, 2] if self.dim == 2 else values).ravel()
-        elif scene.actuation is not None:
+        if scene.actuation is not None and scene.actuation.is_single_wave:
             self.wave.x.array[:] = actuation_wave(scene.actuation, self._wave_points, t)
         if scene.loads.gravity is not None:
             c.gravity.value[:] = factor * np.asarray(scene.loads.gravity[:self.dim])
@@ -163,11 +171,18 @@ class FemStepping:
                     target_moment.value = moment[2]
                 else:
                     target_moment.value[:] = moment
-        if self.external_loads is not None:
-            for function, law in ((c.external.force, self.external_loads.force),
-                                  (c.external.couple, self.external_loads.couple)):
+        hook_loads = self.hooks is not None and self.hooks.hooks.loads is not None
+        if self.external_loads is not None or hook_loads:
+            for index, function in enumerate((c.external.force, c.external.couple)):
                 points = function.function_space.tabulate_dof_coordinates()[:, 0]
-                values = np.asarray(law(points, t), dtype=float)
+                values = np.zeros((points.size, 3))
+                if self.external_loads is not None:
+                    law = (self.external_loads.force, self.external_loads.couple)[index]
+                    values = values + np.asarray(law(points, t), dtype=float)
+                if hook_loads:   # explicit, from the last accepted state (docs/actuation.md §7)
+                    extra = self.hooks.loads(points, t)[index]
+                    if extra is not None:
+                        values = values + extra
                 if self.dim == 2:   # the plane: (x, y) of the force, the z component of the couple
                     values = values[:, :2] if function is c.external.force else values[:, 2]
                 function.x.array[:] = values.ravel()
@@ -323,9 +338,13 @@ class FemStepping:
         state.update({"time": np.array(self.time), "newton_iterations": np.array(self.newton_iterations),
                       "dt_previous": np.array(np.nan if self._dt_previous is None else self._dt_previous),
                       "have_previous": np.array(self._have_previous)})
+        if self.hooks is not None:
+            state.update(self.hooks.state())
         return state
 
     def set_state(self, state: dict) -> None:
+        if self.hooks is not None:
+            self.hooks.set_state(state)
         for name in self.LEVELS:
             getattr(self, name).x.array[:] = state[name]
         self.u.x.array[:] = state["u_now"]
@@ -376,6 +395,12 @@ class FemStepping:
     def sample(self) -> Sample:
         started = wallclock.perf_counter()
         try:
-            return complete_sample(self._primal(), self.scene, self.static)
+            primal = self._primal()
+            muscles = None
+            if self.hooks is not None:
+                hook_active, hook_torque = self.hooks.muscles(primal.s, primal.s, primal.t)
+                active, torque = muscle_loads(self.scene.actuation, self.scene.body, primal.s, primal.t)
+                muscles = (active + hook_active, torque + hook_torque)
+            return complete_sample(primal, self.scene, self.static, muscles)
         finally:
             self.timers["sample"] += wallclock.perf_counter() - started
