@@ -156,10 +156,12 @@ def table_problems(table: "ActuationTable") -> list[str]:
 def scene_actuation_problems(scene: "Scene") -> list[str]:
     """Checks of the actuation components that need the scene: axes against dim, tables against the run."""
     act = scene.actuation
-    if act is None or act.components is None:
+    if act is None:
         return []
     problems = []
-    for k, component in enumerate(act.components):
+    if act.controller is not None and act.controller.axis == "n" and scene.dim == 2:
+        problems.append("actuation.controller.axis = 'n' (out of the plane) needs dim = 3")
+    for k, component in enumerate(act.components or ()):
         where = f"actuation.components[{k}]"
         if component.axis == "n" and scene.dim == 2:
             problems.append(f"{where}.axis = 'n' (out of the plane) needs dim = 3")
