@@ -51,8 +51,8 @@ class ActuationHook:
 class ExplicitLoads:
     """Extra distributed force and couple per unstretched length, global components, applied explicitly:
     ``force(s, t, sample)`` and ``couple(s, t, sample)`` return shape (n, 3) at material points ``s``,
-    with ``sample`` the last accepted state (:class:`fem_rod.solvers.base.Sample`) and ``t`` the time
-    of the step being solved. Either may be None."""
+    with ``sample`` the last accepted state (:class:`fem_rod.solvers.base.Sample`, its nodes at
+    ``sample.s``) and ``t`` the time of the step being solved. Either may be None."""
 
     force: Optional[SampleLaw] = None
     couple: Optional[SampleLaw] = None
@@ -110,6 +110,7 @@ class HookDriver:
             return
         if self.hooks.controller is not None or self.hooks.loads is not None:
             self.sample = rod.sample()
+            self.sample.s = rod.s   # the material points of the sample's nodes, for the hooks
         if self.hooks.controller is not None:
             self.hooks.controller.observe(self.sample)
         self._observed_time = rod.time
