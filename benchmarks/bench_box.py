@@ -2,7 +2,8 @@
 
 Prints a table: median over repeats of the whole run, and per period, per step
 and per Newton iteration; plus the stride, to show the accuracy it is bought at.
-Run: ``python benchmarks/bench_box.py [--repeats 5] [--set NAME=VALUE ...]``.
+Run: ``python benchmarks/bench_box.py [--repeats 5] [--set NAME=VALUE ...]``; ``--actuation``: the
+cost of a kymograph and of controllers against the analytic wave (``benchmarks/actuation_cost.py``).
 """
 from __future__ import annotations
 
@@ -21,7 +22,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--set", action="append", default=[])
+    parser.add_argument("--actuation", action="store_true",
+                        help="instead: the cost of a kymograph and of controllers against the analytic wave "
+                             "(benchmarks/actuation_cost.py)")
     args = parser.parse_args()
+    if args.actuation:
+        import sys
+
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from actuation_cost import report
+
+        report("box", ["periods=10", *args.set], args.repeats)
+        return
     scene = load_scene(NOMINAL, ["periods=20", *args.set])
     simulate(load_scene(NOMINAL, ["periods=1", *args.set]), "box")  # compile / load the numba cache
     times, result = [], None

@@ -5,7 +5,8 @@ refinement study found to give the stride to better than 1 % (see
 docs/fem_solver.md), a few times, and prints: median wall time, time per step
 and per Newton iteration, and the split between residual assembly, Jacobian
 assembly, the rest of SNES (LU factorisation and solve, line search), the
-Python around it, and sampling. Run: ``python benchmarks/bench_fem.py [--repeats 3]``.
+Python around it, and sampling. Run: ``python benchmarks/bench_fem.py [--repeats 3]``; ``--actuation``:
+the cost of a kymograph and of controllers against the analytic wave (``benchmarks/actuation_cost.py``).
 """
 from __future__ import annotations
 
@@ -27,7 +28,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--set", action="append", default=[])
+    parser.add_argument("--actuation", action="store_true",
+                        help="instead: the cost of a kymograph and of controllers against the analytic wave "
+                             "(benchmarks/actuation_cost.py)")
     args = parser.parse_args()
+    if args.actuation:
+        import sys
+
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from actuation_cost import report
+
+        report("fem", ["periods=4", *args.set], args.repeats)
+        return
     header = (f"{'scheme':15s} {'N':>4s} {'dt':>7s} {'wall [s]':>9s} {'min-max':>13s} {'step [ms]':>10s} "
               f"{'iter [ms]':>10s} {'residual':>9s} {'jacobian':>9s} {'snes rest':>10s} {'python':>7s} "
               f"{'sample':>7s} {'stride':>10s}")

@@ -165,26 +165,30 @@ def component_ramp(component: ActuationComponent, t: float, period: float) -> tu
     return 0.5 * (1.0 - np.cos(x)), 0.5 * np.pi / ramp_time * np.sin(x)
 
 
-def component_shape(component: ActuationComponent, s: np.ndarray, t: float,
-                    period: float) -> tuple[np.ndarray, np.ndarray]:
-    """(g, ∂g/∂t) of the component's shape without amplitude, envelope and ramp."""
+def component_shape(component: ActuationComponent, s: np.ndarray, t: float, period: float,
+                    with_rate: bool = True) -> tuple[np.ndarray, Optional[np.ndarray]]:
+    """(g, ∂g/∂t) of the component's shape without amplitude, envelope and ramp (the rate None
+    unless ``with_rate``, for a table)."""
     if component.shape == "bias":
         return np.ones_like(s), np.zeros_like(s)
     if component.shape == "table":
         spline = interpolant(component.table, period)
-        return spline.values(s, t), spline.rate(s, t)
+        return spline.values(s, t), spline.rate(s, t) if with_rate else None
     sign = -1.0 if component.direction == "tail_to_head" else 1.0
     k = 2.0 * np.pi * component.n_w
     argument = k * (s + sign * component.speed * t) + component.phase
     return np.cos(argument), -np.sin(argument) * k * sign * component.speed
 
 
-def component_value(component: ActuationComponent, s: np.ndarray, t: float,
-                    period: float) -> tuple[np.ndarray, np.ndarray]:
-    """(a, ∂a/∂t) of one component, a = A e(s) r(t) g(s, t), at material points ``s``."""
-    g, g_rate = component_shape(component, s, t, period)
+def component_value(component: ActuationComponent, s: np.ndarray, t: float, period: float,
+                    with_rate: bool = True) -> tuple[np.ndarray, Optional[np.ndarray]]:
+    """(a, ∂a/∂t) of one component, a = A e(s) r(t) g(s, t), at material points ``s`` (the rate
+    None unless ``with_rate``)."""
+    g, g_rate = component_shape(component, s, t, period, with_rate)
     r, r_rate = component_ramp(component, t, period)
     scale = component.amplitude * component_envelope(component, s)
+    if not with_rate:
+        return scale * r * g, None
     return scale * r * g, scale * (r_rate * g + r * g_rate)
 
 
@@ -198,7 +202,7 @@ def composed_loads(actuation: Actuation, body: Body, s: np.ndarray, t: float) ->
     torque = np.zeros((s.size, 3))
     period = actuation.period
     for component in as_components(actuation):
-        value, rate = component_value(component, s, t, period)
+        value, rate = component_value(component, s, t, period, with_rate=component.mode == "damped_curvature")
         add_mode_loads(active, torque, component.mode, component.axis, value, rate, body)
     return active, torque
 

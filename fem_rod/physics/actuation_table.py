@@ -192,11 +192,20 @@ class TableInterpolant:
         self.in_time = CubicSpline(t, a, axis=0, bc_type="periodic" if table.periodic else "not-a-knot",
                                    extrapolate="periodic" if table.periodic else True)
         self.rate_in_time = self.in_time.derivative()
+        self._along_matrices: dict[bytes, np.ndarray] = {}
 
     def _along(self, row: np.ndarray, s: np.ndarray) -> np.ndarray:
-        from scipy.interpolate import CubicSpline
+        """The not-a-knot spline in s through ``row``, at ``s``: linear in the row, so one matrix per
+        set of points (cached: a solver asks at the same points every step)."""
+        key = s.tobytes()
+        matrix = self._along_matrices.get(key)
+        if matrix is None:
+            from scipy.interpolate import CubicSpline
 
-        return CubicSpline(self.s_grid, row)(s)
+            matrix = CubicSpline(self.s_grid, np.eye(self.s_grid.size))(s)
+            if len(self._along_matrices) < 16:
+                self._along_matrices[key] = matrix
+        return matrix @ row
 
     def values(self, s: np.ndarray, t: float) -> np.ndarray:
         return self._along(self.in_time(t / self.time_scale), s)
@@ -215,8 +224,19 @@ def _interpolant(path: str, variable: str, periodic: bool, time_units: str, peri
     return TableInterpolant(table, period)
 
 
+_BY_TABLE: dict[tuple[int, float], tuple["ActuationTable", TableInterpolant]] = {}
+
+
 def interpolant(table: "ActuationTable", period: float) -> TableInterpolant:
-    """The (cached) splines of a table for a scene of forcing period ``period``."""
+    """The (cached) splines of a table for a scene of forcing period ``period`` (the file is read once
+    per table object; a new scene reads it again if it changed)."""
+    known = _BY_TABLE.get((id(table), period))
+    if known is not None and known[0] is table:
+        return known[1]
     path = Path(table.file).resolve()
-    return _interpolant(str(path), table.variable, table.periodic, table.time_units, float(period),
-                        os.stat(path).st_mtime_ns)
+    spline = _interpolant(str(path), table.variable, table.periodic, table.time_units, float(period),
+                          os.stat(path).st_mtime_ns)
+    if len(_BY_TABLE) > 64:
+        _BY_TABLE.clear()
+    _BY_TABLE[(id(table), period)] = (table, spline)
+    return spline
