@@ -123,3 +123,20 @@ def test_bad_tables_are_refused_before_any_solve(tmp_path):
         table_scene({"file": write_table(tmp_path / "ok.npz", s, t, good), "periodic": True, "time_units": "time"})
     with pytest.raises(SceneError, match="time_units"):
         table_scene({"file": str(tmp_path / "ok.npz"), "periodic": True, "units": "scene"})
+
+
+def test_the_cli_refuses_a_bad_table_with_exit_code_2(tmp_path, capsys):
+    from fem_rod.cli import main
+
+    s, t = np.linspace(0.0, 1.0, 6), np.linspace(0.0, 1.0, 6)
+    values = analytic(s, t)
+    values[1, 1] = np.nan
+    write_table(tmp_path / "bad.csv", s, t, values)
+    scene_file = tmp_path / "scene.toml"
+    scene_file.write_text('[body]\nEI = 13.0\n[actuation]\n[[actuation.components]]\nshape = "table"\n'
+                          '[actuation.components.table]\nfile = "bad.csv"\nperiodic = true\n'
+                          'units = "scene"\ntime_units = "periods"\n')
+    assert main(["run", str(scene_file), "--quiet", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "bad.csv" in err and "NaN" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
