@@ -234,6 +234,8 @@ STUDIES: tuple[Study, ...] = (
     _spec_study("protocol", "hypothesis (a): run length against the limit cycle", ["protocol_length", "long_runs"]),
     _spec_study("actuation", "hypothesis (b): muscle couples and a preferred curvature",
                 ["actuation_active_moment", "actuation_active_moment_matched", "actuation_curvature"]),
+    _spec_study("damped_curvature", "hypothesis (b): a preferred curvature whose damping resists the deviation",
+                ["actuation_damped_curvature"]),
     Study("direction", "hypothesis (c): wave direction, sign and end conventions",
           ("wave_direction.nc", "wave_direction_mirror.json"), _direction),
     _spec_study("scheme", "hypothesis (d): time scheme and step", ["scheme_dt"]),

@@ -801,6 +801,8 @@ class Report:
         rows += [row(f"active moment ({amplitude(matched):.4g})", matched, p) for p in paper.PROTOCOLS]
         rows += [row(f"active moment ({amplitude(am):.5g})", am, p) for p in paper.PROTOCOLS]
         rows += [row(f"curvature κ0 ({amplitude(curv):.3g})", curv, p) for p in paper.PROTOCOLS]
+        damped = d.nc("actuation_damped_curvature")
+        rows += [row(f"damped curvature κ0 ({amplitude(damped):.3g})", damped, p) for p in paper.PROTOCOLS]
         self.set(actuation_table=table(["mode (amplitude)", "protocol"] + [f"α~ = {alpha_text(a)}" for a in columns] +
                                        ["d_tail/d_head (0.01 / 10)"], rows),
                  am_amplitude=f"{amplitude(am):.5g}", matched_amplitude=f"{amplitude(matched):.4g}",
@@ -813,6 +815,20 @@ class Report:
         same = max(float(np.nanmax(np.abs(curv[n].values / am[n].values - 1)))
                    for n in ("stride", "shape_ratio", "max_curvature"))
         self.set(curvature_same=sci(same))
+        # The damped preferred curvature (issue 13): the damping resists Ω_b − κ0, not Ω_b.
+        steady_damped = series(damped, "stride", protocol="steady")
+        self.set(damped_low=num(at(damped, "stride", protocol="finite", alpha=0.01)),
+                 damped_high=num(at(damped, "stride", protocol="finite", alpha=100.0)),
+                 curv_high=num(at(curv, "stride", protocol="finite", alpha=100.0)),
+                 damped_cycle_min=num(float(np.nanmin(steady_damped))),
+                 damped_cycle_max=num(float(np.nanmax(steady_damped))),
+                 damped_cycle_curvature=sig(at(damped, "max_curvature", protocol="steady", alpha=100.0), 3),
+                 damped_shape_max=ratio(float(np.nanmax(damped.shape_ratio.values))))
+        self.check("(b) the damped preferred curvature keeps the finite-run stride at high damping "
+                   "(|stride| at α~ = 100 above half its value at α~ = 0.01) and never reverses it",
+                   abs(at(damped, "stride", protocol="finite", alpha=100.0))
+                   > 0.5 * abs(at(damped, "stride", protocol="finite", alpha=0.01))
+                   and np.all(damped.stride.values < 0))
         self.check("(b) the curvature mode equals the active moment A = EI~ κ0 to 1e-6 under both protocols",
                    same < 1e-6)
         strides = np.concatenate([ds.stride.values.ravel() for ds in (am, matched, curv)])
