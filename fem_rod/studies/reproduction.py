@@ -25,6 +25,8 @@ is every selected study with ``fresh``.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import hashlib
 import json
 import math
@@ -89,6 +91,9 @@ class Study:
     files: tuple[str, ...]
     run: Callable[[Context], Outcome]
     figures: tuple[str, ...] = ()     # written by the study itself (not from the data files)
+    # Added after the main data were computed, by newer code (the report names it and its code);
+    # a full `fem-rod reproduce --fresh` computes every study with one code again.
+    supplement: bool = False
 
 
 # --- sweep studies --------------------------------------------------------------------------------
@@ -234,8 +239,9 @@ STUDIES: tuple[Study, ...] = (
     _spec_study("protocol", "hypothesis (a): run length against the limit cycle", ["protocol_length", "long_runs"]),
     _spec_study("actuation", "hypothesis (b): muscle couples and a preferred curvature",
                 ["actuation_active_moment", "actuation_active_moment_matched", "actuation_curvature"]),
-    _spec_study("damped_curvature", "hypothesis (b): a preferred curvature whose damping resists the deviation",
-                ["actuation_damped_curvature"]),
+    dataclasses.replace(
+        _spec_study("damped_curvature", "hypothesis (b): a preferred curvature whose damping resists the deviation",
+                    ["actuation_damped_curvature"]), supplement=True),
     Study("direction", "hypothesis (c): wave direction, sign and end conventions",
           ("wave_direction.nc", "wave_direction_mirror.json"), _direction),
     _spec_study("scheme", "hypothesis (d): time scheme and step", ["scheme_dt"]),

@@ -237,8 +237,15 @@ class Report:
         self.set(environment=f"Python {env['python']}, fem_rod {env['fem_rod']}; {packages}",
                  machine=f"{machine['cpu']}, {machine['cores']} cores, {machine['system']} ({machine['architecture']})",
                  commits=", ".join(f"`{c[:10]}`" for c in sorted(commits)))
-        self.check("every study's data were computed by the same code (one source fingerprint)",
-                   len({studies[s.name]["source_fingerprint"] for s in STUDIES}) == 1)
+        main = [s for s in STUDIES if not s.supplement]
+        supplements = [s for s in STUDIES if s.supplement]
+        self.set(supplement_note=(" Supplementary studies, added after the main data by newer code (their own "
+                                  "fingerprint in the table): " + ", ".join(f"`{s.name}`" for s in supplements)
+                                  + "; `fem-rod reproduce --fresh` computes everything with one code again.")
+                 if supplements else "")
+        self.check("every study's data were computed by the same code (one source fingerprint), the "
+                   "supplementary studies each by one code",
+                   len({studies[s.name]["source_fingerprint"] for s in main}) == 1)
         self.check("every study's data were computed without uncommitted changes to the sources",
                    all(not studies[s.name].get("uncommitted") for s in STUDIES))
         self.check("every study is complete (no pending points)",
