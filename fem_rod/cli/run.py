@@ -171,6 +171,7 @@ def _write_outputs(args, scene, measured) -> str | None:
 
 
 def _describe(args) -> int:
+    from fem_rod.physics.actuation import describe_actuation
     from fem_rod.scene import dimensionless_groups, physical_values
     from fem_rod.scene.checks import MIN_STEPS_PER_PERIOD
 
@@ -178,7 +179,7 @@ def _describe(args) -> int:
     si = scene.scales.units == "SI"
     print(f"scene {scene.name!r} ({scene.scales.units} file): {scene.description}")
     print(f"  dim {scene.dim}, ground {'yes' if scene.ground else 'no'}, "
-          f"actuation {scene.actuation.mode if scene.actuation else 'none'}, ends {scene.ends.tail.kind}/{scene.ends.head.kind}")
+          f"actuation {describe_actuation(scene.actuation)}, ends {scene.ends.tail.kind}/{scene.ends.head.kind}")
     print("  dimensionless groups (MODEL.md §1; --set NAME=VALUE with these short names is always in these units):")
     for name, value in dimensionless_groups(scene).items():
         print(f"    {name:16s} {value:.6g}")

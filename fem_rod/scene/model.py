@@ -238,7 +238,14 @@ class Actuation(StrictModel):
     * ``curvature``: a preferred curvature ``κ0``, ``M = EI (Ω_b - κ0 + α ∂Ω_b/∂t)``
       (Hu et al. 2009; Alben 2013).
 
+    * ``damped_curvature``: ``M = EI (Ω_b - κ0) + α EI (∂Ω_b/∂t - ∂κ0/∂t)`` (docs/actuation.md §1).
+
     ``amplitude`` is then ``Q~``, ``M_a/(m L c²)`` or ``κ0 L`` respectively.
+
+    ``components`` (``[[actuation.components]]``) and ``controller`` (``[actuation.controller]``)
+    replace the single wave by a sum of components and a proprioceptive controller
+    (docs/actuation.md); ``n_w`` and ``direction`` then set the period and the direction strides
+    are measured in.
     """
 
     mode: ActuationMode = "torque"

@@ -249,7 +249,8 @@ def dimensionless_groups(scene: Scene) -> dict[str, float]:
               "EA": math.inf if scene.body.inextensible else scene.body.EA,
               "GJ": scene.body.torsion_stiffness}
     if scene.actuation is not None:
-        groups["Q"] = scene.actuation.amplitude
+        if scene.actuation.components is None and scene.actuation.controller is None:   # the single wave's
+            groups["Q"] = scene.actuation.amplitude
         groups["n_w"] = scene.actuation.n_w
     if scene.ground is not None:
         if scene.ground.kappa1_forward is not None:   # directional friction: forward and backward ratios
@@ -292,7 +293,7 @@ def physical_values(scene: Scene) -> dict[str, tuple[float, str]]:
         else:
             values["mu_t"] = (scene.ground.forward_ratio * mu_n, "")
         values["eps_v"] = (scene.ground.eps_v * c, "m/s")
-    if scene.actuation is not None and scene.actuation.components is None:
+    if scene.actuation is not None and scene.actuation.components is None and scene.actuation.controller is None:
         scale, unit = _amplitude_scale(scene.actuation.mode, L, m, c)
         values["amplitude"] = (scene.actuation.amplitude * scale, unit)
     return values
