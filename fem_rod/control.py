@@ -73,9 +73,10 @@ class OpenLoopController(Controller):
 
 
 def bending_of(sample) -> np.ndarray:
-    """Signed Ω_b = Ω·b at the sample's nodes (b = τ × n)."""
-    binormal = np.cross(sample["tangent"], sample["normal"])
-    return np.einsum("ij,ij->i", sample["Omega"], binormal)
+    """Signed Ω_b = Ω·b at the sample's nodes (b = τ × n, written out: np.cross is slow on small arrays)."""
+    t, n, omega = sample["tangent"], sample["normal"], sample["Omega"]
+    return (omega[:, 0] * (t[:, 1] * n[:, 2] - t[:, 2] * n[:, 1]) + omega[:, 1] * (t[:, 2] * n[:, 0] - t[:, 0] * n[:, 2])
+            + omega[:, 2] * (t[:, 0] * n[:, 1] - t[:, 1] * n[:, 0]))
 
 
 class ProprioceptiveController(Controller):
@@ -97,10 +98,8 @@ class ProprioceptiveController(Controller):
 
     # -- the sensed curvature of each receptive field --------------------
     def _field_means(self, s: np.ndarray, curvature: np.ndarray) -> np.ndarray:
-        from scipy.integrate import cumulative_trapezoid
-
         settings = self.settings
-        integral = cumulative_trapezoid(curvature, s, initial=0.0)
+        integral = np.concatenate([[0.0], np.cumsum(0.5 * (curvature[1:] + curvature[:-1]) * np.diff(s))])
         lower = np.clip(self.centres + settings.field_offset, s[0], s[-1])
         upper = np.clip(self.centres + settings.field_offset + settings.field_length, s[0], s[-1])
         width = np.maximum(upper - lower, 1e-12)

@@ -115,11 +115,12 @@ class HookDriver:
             self.hooks.controller.observe(self.sample)
         self._observed_time = rod.time
 
-    def _component_values(self, s: np.ndarray, t: float):
-        """[(mode, axis, a, ∂a/∂t or None)] of the actuation hook and the controller at ``s``."""
+    def _component_values(self, s: np.ndarray, t: float, torque: bool):
+        """[(mode, axis, a, ∂a/∂t or None)] at ``s`` of the actuation hook and the controller whose mode is
+        (``torque``) or is not a torque density."""
         out = []
         hook = self.hooks.actuation
-        if hook is not None:
+        if hook is not None and (hook.mode == "torque") == torque:
             what = f"the actuation hook {hook.name!r}"
             value = checked(hook.law(s, t), (s.size,), what)
             rate = None
@@ -132,7 +133,7 @@ class HookDriver:
                             - checked(hook.law(s, t - h), (s.size,), what)) / (2.0 * h)
             out.append((hook.mode, hook.axis, value, rate))
         controller = self.hooks.controller
-        if controller is not None:
+        if controller is not None and (controller.mode == "torque") == torque:
             value = checked(controller.values(s, t), (s.size,), f"the controller {controller.name!r}")
             rate = np.zeros_like(value) if controller.mode == "damped_curvature" else None
             out.append((controller.mode, controller.axis, value, rate))
@@ -145,11 +146,8 @@ class HookDriver:
         active, torque = np.zeros((s_moment.size, 3)), np.zeros((s_torque.size, 3))
         if not self.hooks.drives_muscles:
             return active, torque
-        for mode, axis, value, rate in self._component_values(s_moment, t):
-            if mode != "torque":
-                add_mode_loads(active, torque, mode, axis, value, rate, self.scene.body)
-        for mode, axis, value, rate in self._component_values(s_torque, t):
-            if mode == "torque":
+        for points, torque_modes in ((s_moment, False), (s_torque, True)):
+            for mode, axis, value, rate in self._component_values(points, t, torque_modes):
                 add_mode_loads(active, torque, mode, axis, value, rate, self.scene.body)
         return active, torque
 
