@@ -4,7 +4,7 @@ The nominal crawler driven four ways with the same wave: the analytic single wav
 reference), the same wave as one component (fields in the FEM), a periodic kymograph of it
 (41 × 41 NPZ table, cubic splines) and an open-loop controller returning it (evaluated once per
 step from the last accepted state, which samples that state); plus the proprioceptive
-controller scene. Prints the median wall time per period over repeats and its ratio to the
+controller scene at the nominal N and dt (another gait: its Newton iterations per step differ). Prints the median wall time per period over repeats and its ratio to the
 analytic wave (target ≤ 1.3).
 """
 from __future__ import annotations
@@ -49,9 +49,9 @@ def variants(overrides: list[str]):
         ("kymograph 41x41", load_scene({**raw, "actuation": {"n_w": act.n_w, "components": [
             {"shape": "table", "mode": act.mode, "table": table}]}}), None),
         ("open-loop controller", bare, Hooks(controller=controller)),
-        ("proprioceptive", load_scene(SCENES / "proprioceptive_crawler.toml",
-                                      [o for o in overrides if not o.startswith("periods")] +
-                                      [o for o in overrides if o.startswith("periods")]), None),
+        ("proprioceptive (N, dt)", load_scene(SCENES / "proprioceptive_crawler.toml",
+                                              [f"N={nominal.numerics.N}", f"dt={nominal.numerics.dt}", *overrides]),
+         None),
     ]
 
 
@@ -61,16 +61,17 @@ def report(solver: str, overrides: list[str], repeats: int) -> None:
         short = scene.model_copy(update={"run": scene.run.model_copy(update={"periods": 1.0})})
         simulate(short, make_solver(solver, short, hooks=hooks))
     walls = {label: [] for label, _, _ in cases}
-    steps = {}
+    steps, iterations = {}, {}
     for _ in range(repeats):   # interleaved, so that the machine's noise hits every variant alike
         for label, scene, hooks in cases:
             result = simulate(scene, make_solver(solver, scene, hooks=hooks))
             walls[label].append(result.stats.wall_time_s / scene.run.periods)
             steps[label] = result.stats.n_steps / scene.run.periods
-    rows = [(label, statistics.median(walls[label]), steps[label]) for label, _, _ in cases]
+            iterations[label] = result.stats.newton_iterations / result.stats.n_steps
+    rows = [(label, statistics.median(walls[label]), steps[label], iterations[label]) for label, _, _ in cases]
     reference = rows[0][1]
     print(f"{solver} solver: actuation variants of the nominal crawler ({', '.join(overrides) or 'defaults'}), "
           f"median of {repeats}")
-    print(f"{'actuation':24s} {'per period [ms]':>16s} {'steps/period':>13s} {'ratio':>7s}")
-    for label, wall, steps in rows:
-        print(f"{label:24s} {1e3 * wall:16.2f} {steps:13.0f} {wall / reference:7.2f}")
+    print(f"{'actuation':24s} {'per period [ms]':>16s} {'steps/period':>13s} {'Newton/step':>12s} {'ratio':>7s}")
+    for label, wall, steps, newton in rows:
+        print(f"{label:24s} {1e3 * wall:16.2f} {steps:13.0f} {newton:12.2f} {wall / reference:7.2f}")

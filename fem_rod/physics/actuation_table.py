@@ -193,6 +193,7 @@ class TableInterpolant:
                                    extrapolate="periodic" if table.periodic else True)
         self.rate_in_time = self.in_time.derivative()
         self._along_matrices: dict[bytes, np.ndarray] = {}
+        self._recent: list[tuple[float, np.ndarray]] = []
 
     def _along(self, row: np.ndarray, s: np.ndarray) -> np.ndarray:
         """The not-a-knot spline in s through ``row``, at ``s``: linear in the row, so one matrix per
@@ -207,8 +208,18 @@ class TableInterpolant:
                 self._along_matrices[key] = matrix
         return matrix @ row
 
+    def _row_at(self, t: float) -> np.ndarray:
+        """The spline in t at ``t`` over the s grid (the last two times kept: a step asks at its time
+        for the nodes and the midpoints, the sample at the accepted level's)."""
+        for when, row in self._recent:
+            if when == t:
+                return row
+        row = self.in_time(t / self.time_scale)
+        self._recent = [(t, row)] + self._recent[:1]
+        return row
+
     def values(self, s: np.ndarray, t: float) -> np.ndarray:
-        return self._along(self.in_time(t / self.time_scale), s)
+        return self._along(self._row_at(t), s)
 
     def rate(self, s: np.ndarray, t: float) -> np.ndarray:
         return self._along(self.rate_in_time(t / self.time_scale), s) / self.time_scale
