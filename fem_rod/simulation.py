@@ -170,7 +170,7 @@ def simulate(scene: Scene, solver: str | RodSolver = "box", progress: bool = Fal
     resumed = saver.load(rod)
     if resumed is None:
         recorder = Recorder(rod.s, n_steps // output_every + 2)
-        recorder.record(rod.sample())
+        recorder.record(_sampled(rod))
         position = {"n": 0, "dt": numerics.dt}
     else:
         recorder, position, saved_stats = resumed
@@ -187,7 +187,7 @@ def simulate(scene: Scene, solver: str | RodSolver = "box", progress: bool = Fal
                 advance(rod, level(n - 1), level(n), numerics.max_halvings, stats, log_steps, variable)
                 stats.n_steps = n
                 if n % output_every == 0 or n == n_steps:
-                    recorder.record(rod.sample())
+                    recorder.record(_sampled(rod))
                     if not recorder.last_is_finite():
                         raise StepFailure(f"non-finite field at {variable} = {rod.time:.6g}", rod.time)
                 if on_step is not None:
@@ -209,6 +209,15 @@ def simulate(scene: Scene, solver: str | RodSolver = "box", progress: bool = Fal
     hooks = getattr(rod, "hooks", None)   # Python hooks and controllers are recorded by name
     extras = {"hooks": hooks.hooks.names()} if hooks is not None else {}
     return Result(scene, rod.name, recorder.trajectory(), stats, status, message, extras)
+
+
+def _sampled(rod: RodSolver):
+    """``rod.sample()``, handed to the run's hooks too (they would sample the same level again)."""
+    sample = rod.sample()
+    hooks = getattr(rod, "hooks", None)
+    if hooks is not None:
+        hooks.offer(sample, rod.time)
+    return sample
 
 
 ADAPTIVE_SAFETY, ADAPTIVE_SHRINK, ADAPTIVE_GROW = 0.9, 0.3, 2.0
@@ -250,7 +259,7 @@ def _run_adaptive(rod: RodSolver, scene: Scene, recorder: Recorder, stats: RunSt
         accepted += 1
         stats.n_steps = accepted
         if accepted % numerics.output_every == 0 or t_new >= t_end:
-            recorder.record(rod.sample())
+            recorder.record(_sampled(rod))
             if not recorder.last_is_finite():
                 raise StepFailure(f"non-finite field at t = {rod.time:.6g}", rod.time)
         bar.update(max(0, min(nominal_steps, int(rod.time / t_end * nominal_steps)) - bar.done))

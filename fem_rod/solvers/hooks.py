@@ -105,11 +105,18 @@ class HookDriver:
         self.sample = None
         self._observed_time: Optional[float] = None
 
+    def offer(self, sample, time: float) -> None:
+        """A sample of the solver's current level that the run has just taken (used by :meth:`prepare`
+        instead of sampling the same level again)."""
+        self._offered = (time, sample)
+
     def prepare(self, rod) -> None:
         if self._observed_time is not None and self._observed_time == rod.time:
             return
         if self.hooks.controller is not None or self.hooks.loads is not None:
-            self.sample = rod.sample()
+            offered = getattr(self, "_offered", None)
+            self.sample = offered[1] if offered is not None and offered[0] == rod.time else rod.sample()
+            self._offered = None
             self.sample.s = rod.s   # the material points of the sample's nodes, for the hooks
         if self.hooks.controller is not None:
             self.hooks.controller.observe(self.sample)
