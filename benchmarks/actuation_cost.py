@@ -4,7 +4,9 @@ The nominal crawler driven four ways with the same wave: the analytic single wav
 reference), the same wave as one component (fields in the FEM), a periodic kymograph of it
 (41 × 41 NPZ table, cubic splines) and an open-loop controller returning it (evaluated once per
 step from the last accepted state, which samples that state); plus the proprioceptive
-controller scene at the nominal N and dt (another gait: its Newton iterations per step differ). Prints the median wall time per period over repeats and its ratio to the
+controller scene at the nominal N and dt (another gait: its Newton iterations per step differ).
+On a shared machine the medians move by ±30 % from run to run; the ratio of the fastest runs is
+the steadier number. Prints the median wall time per period over repeats and its ratio to the
 analytic wave (target ≤ 1.3).
 """
 from __future__ import annotations
@@ -68,10 +70,13 @@ def report(solver: str, overrides: list[str], repeats: int) -> None:
             walls[label].append(result.stats.wall_time_s / scene.run.periods)
             steps[label] = result.stats.n_steps / scene.run.periods
             iterations[label] = result.stats.newton_iterations / result.stats.n_steps
-    rows = [(label, statistics.median(walls[label]), steps[label], iterations[label]) for label, _, _ in cases]
-    reference = rows[0][1]
+    rows = [(label, statistics.median(walls[label]), min(walls[label]), steps[label], iterations[label])
+            for label, _, _ in cases]
+    reference, reference_min = rows[0][1], rows[0][2]
     print(f"{solver} solver: actuation variants of the nominal crawler ({', '.join(overrides) or 'defaults'}), "
           f"median of {repeats}")
-    print(f"{'actuation':24s} {'per period [ms]':>16s} {'steps/period':>13s} {'Newton/step':>12s} {'ratio':>7s}")
-    for label, wall, steps, newton in rows:
-        print(f"{label:24s} {1e3 * wall:16.2f} {steps:13.0f} {newton:12.2f} {wall / reference:7.2f}")
+    print(f"{'actuation':24s} {'per period [ms]':>16s} {'min [ms]':>9s} {'steps/period':>13s} {'Newton/step':>12s} "
+          f"{'ratio':>7s} {'ratio of mins':>14s}")
+    for label, wall, fastest, steps, newton in rows:
+        print(f"{label:24s} {1e3 * wall:16.2f} {1e3 * fastest:9.2f} {steps:13.0f} {newton:12.2f} "
+              f"{wall / reference:7.2f} {fastest / reference_min:14.2f}")
