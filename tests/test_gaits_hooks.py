@@ -28,6 +28,7 @@ def run(scene, solver, hooks):
     return simulate(scene, make_solver(solver, scene, hooks=hooks))
 
 
+@pytest.mark.compat
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_an_open_loop_controller_reproduces_the_open_loop_run(solver):
     open_loop = make_scene(**NOMINAL, actuation={"amplitude": 66.0})
