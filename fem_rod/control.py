@@ -75,7 +75,8 @@ class OpenLoopController(Controller):
 def bending_of(sample) -> np.ndarray:
     """Signed Ω_b = Ω·b at the sample's nodes (b = τ × n, written out: np.cross is slow on small arrays)."""
     t, n, omega = sample["tangent"], sample["normal"], sample["Omega"]
-    return (omega[:, 0] * (t[:, 1] * n[:, 2] - t[:, 2] * n[:, 1]) + omega[:, 1] * (t[:, 2] * n[:, 0] - t[:, 0] * n[:, 2])
+    return (omega[:, 0] * (t[:, 1] * n[:, 2] - t[:, 2] * n[:, 1])
+            + omega[:, 1] * (t[:, 2] * n[:, 0] - t[:, 0] * n[:, 2])
             + omega[:, 2] * (t[:, 0] * n[:, 1] - t[:, 1] * n[:, 0]))
 
 

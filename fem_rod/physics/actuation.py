@@ -135,7 +135,8 @@ def as_components(actuation: Actuation) -> list[ActuationComponent]:
                   ramp_periods=actuation.ramp_periods)
     components = [ActuationComponent(axis="b", **common)]
     if actuation.out_of_plane != 0.0:
-        components.append(ActuationComponent(axis="n", **{**common, "amplitude": actuation.amplitude * actuation.out_of_plane}))
+        out_of_plane = {**common, "amplitude": actuation.amplitude * actuation.out_of_plane}
+        components.append(ActuationComponent(axis="n", **out_of_plane))
     return components
 
 

@@ -193,7 +193,8 @@ def make_driver(scene, hooks: Optional[Hooks], s_nodes: np.ndarray) -> Optional[
         if hooks is not None and hooks.controller is not None:
             raise HookError("the scene has an [actuation.controller] and the run was given a controller hook: "
                             "use one of them")
-        hooks = Hooks(actuation=None if hooks is None else hooks.actuation, loads=None if hooks is None else hooks.loads,
+        hooks = Hooks(actuation=None if hooks is None else hooks.actuation,
+                      loads=None if hooks is None else hooks.loads,
                       controller=ProprioceptiveController(act.controller, s_nodes))
     if hooks is None or (not hooks.drives_muscles and hooks.loads is None):
         return None
