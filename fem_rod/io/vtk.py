@@ -5,7 +5,8 @@ positions) with point data: curvature ``Omega`` (and its signed in-plane part
 ``curvature``), ``moment``, ``tension``, ``velocity``, ``friction`` (ground force),
 ``torque``, ``strain`` and ``radius`` (for ParaView's Tube filter, "vary radius
 by scalar"). The ``.pvd`` index lists every file with its time. A scene with a terrain or a
-friction map also gets ``ground.vts`` (:mod:`fem_rod.viz.environment`). Written with
+friction map also gets ``ground.vts`` (:mod:`fem_rod.viz.environment`), one with obstacles
+``obstacles.vtp`` (:mod:`fem_rod.viz.obstacles`). Written with
 pyvista; the index is ParaView's small XML collection format.
 """
 from __future__ import annotations
@@ -51,6 +52,10 @@ def write_pvd(directory: str | Path, trajectory: Trajectory, scene: Scene, every
 
     if varies(scene):   # the terrain / friction map under the body (ground.vts, docs/environment.md)
         write_ground(directory, scene, trajectory)
+
+    from fem_rod.viz.obstacles import write_obstacles
+
+    write_obstacles(directory, scene, trajectory)     # obstacles.vtp beside it, if the scene has obstacles
     return index_path
 
 
