@@ -36,7 +36,8 @@ OUTPUT_OBSERVABLES = (
 # Numeric inputs echoed by summary(); kept only when asked for by name.
 INPUT_OBSERVABLES = ("dim", "N", "dt", "period")
 # Kept only when asked for by name (files written before they existed keep resuming).
-OPTIONAL_OBSERVABLES = ("drift_estimate", "stride_noise_floor")
+OPTIONAL_OBSERVABLES = ("drift_estimate", "stride_noise_floor",
+                        "wavelength", "frequency", "wave_speed_body", "slip", "cost_of_transport")   # issue 13 §5
 OBSERVABLES = OUTPUT_OBSERVABLES + INPUT_OBSERVABLES + OPTIONAL_OBSERVABLES
 # What still means something when a run stopped early.
 RUN_STATISTICS = frozenset({"t_end", "wall_time_s", "setup_time_s", "n_steps", "substeps", "rejected_steps",
