@@ -58,7 +58,7 @@ class GroundSI(StrictModel):
 
 
 class ActuationSI(StrictModel):
-    mode: Literal["torque", "active_moment", "curvature"] = "torque"
+    mode: Literal["torque", "active_moment", "curvature", "damped_curvature"] = "torque"
     amplitude: float = Field(ge=0, le=1e9, description="N m/m (torque), N m (active moment) or 1/m (curvature)")
     wave_speed: float = Field(gt=0, le=1e4, description="wave speed c, m/s")
     n_w: float = Field(1.0, gt=0, le=100.0)
@@ -249,7 +249,7 @@ def _speed(si: SceneSI) -> float:
 def _amplitude_scale(mode: str, L: float, m: float, c: float) -> tuple[float, str]:
     """SI per dimensionless amplitude of each actuation mode, and its unit."""
     return {"torque": (m * c ** 2, "N m/m"), "active_moment": (m * L * c ** 2, "N m"),
-            "curvature": (1.0 / L, "1/m")}[mode]
+            "curvature": (1.0 / L, "1/m"), "damped_curvature": (1.0 / L, "1/m")}[mode]
 
 
 def dimensionless_groups(scene: Scene) -> dict[str, float]:
@@ -258,7 +258,8 @@ def dimensionless_groups(scene: Scene) -> dict[str, float]:
               "EA": math.inf if scene.body.inextensible else scene.body.EA,
               "GJ": scene.body.torsion_stiffness}
     if scene.actuation is not None:
-        groups["Q"] = scene.actuation.amplitude
+        if scene.actuation.components is None and scene.actuation.controller is None:   # the single wave's
+            groups["Q"] = scene.actuation.amplitude
         groups["n_w"] = scene.actuation.n_w
     if scene.ground is not None:
         if scene.ground.kappa1_forward is not None:   # directional friction: forward and backward ratios
@@ -301,7 +302,7 @@ def physical_values(scene: Scene) -> dict[str, tuple[float, str]]:
         else:
             values["mu_t"] = (scene.ground.forward_ratio * mu_n, "")
         values["eps_v"] = (scene.ground.eps_v * c, "m/s")
-    if scene.actuation is not None:
+    if scene.actuation is not None and scene.actuation.components is None and scene.actuation.controller is None:
         scale, unit = _amplitude_scale(scene.actuation.mode, L, m, c)
         values["amplitude"] = (scene.actuation.amplitude * scale, unit)
     return values

@@ -39,13 +39,13 @@ class FemPlanarSolver(FemStepping):
     name = "fem"
     dim = 2
 
-    def __init__(self, scene: Scene, external_loads=None):
+    def __init__(self, scene: Scene, external_loads=None, hooks=None):
         if scene.dim != 2:
             raise ValueError("FemPlanarSolver needs a planar scene (dim = 2)")
         require_features(scene, "fem", ends=True, loads=True, static=True, natural_curvature=True,
                          bending_inertia=True)
         self.degree, self.force_degree = LAYOUTS[scene.numerics.fem_elements]
-        self._set_up(scene, external_loads)
+        self._set_up(scene, external_loads, hooks)
 
     # -- setup ---------------------------------------------------------
     @staticmethod
@@ -69,7 +69,7 @@ class FemPlanarSolver(FemStepping):
         self.u, self.u_now, self.u_old = (compat.function(self.W) for _ in range(3))
         self.rate_now, self.rate_old = compat.function(self.W), compat.function(self.W)
         self.history, self.rate_history = compat.function(self.W), compat.function(self.W)
-        self._wave_space = self.angle_space
+        self._wave_space = self._load_space = self.angle_space
 
     def _build_forms(self) -> None:
         scheme = Scheme(self._constant(1.0))

@@ -38,7 +38,7 @@ class FemSpatialSolver(FemStepping):
     name = "fem"
     dim = 3
 
-    def __init__(self, scene: Scene, external_loads=None):
+    def __init__(self, scene: Scene, external_loads=None, hooks=None):
         if scene.dim != 3:
             raise ValueError("FemSpatialSolver needs a 3D scene (dim = 3)")
         require_features(scene, "fem (3D)", ends=True, loads=True, static=True, natural_curvature=True,
@@ -47,7 +47,7 @@ class FemSpatialSolver(FemStepping):
             raise UnsupportedScene([f"numerics.fem_elements = {scene.numerics.fem_elements!r}: the 3D FEM offers "
                                     f"{', '.join(SUPPORTED_ELEMENTS)} only (the geodesic rotation is two-node)"],
                                    "scene for the fem solver")
-        self._set_up(scene, external_loads)
+        self._set_up(scene, external_loads, hooks)
 
     # -- setup ---------------------------------------------------------
     @staticmethod
@@ -74,6 +74,7 @@ class FemSpatialSolver(FemStepping):
         self.rate_now, self.rate_old = function(self.W), function(self.W)
         self.history, self.rate_history = function(self.W), function(self.W)
         self._wave_space = compat.function_space(mesh, element(mesh, "Lagrange", 1))
+        self._load_space = compat.function_space(mesh, element(mesh, "Lagrange", 1, (3,)))
         # Local curvature of the accepted levels and its BDF history/rate, one value a cell.
         cell_space = compat.function_space(mesh, element(mesh, "DG", 0, (3,)))
         self.curvature_now, self.curvature_old = function(cell_space), function(cell_space)
