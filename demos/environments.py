@@ -55,12 +55,15 @@ def run(name, solver, overrides=()):
 #
 # `slope`: the crawler facing uphill on an incline; `friction_patch`: a patch of other friction
 # coefficients across its path; `swimming_rft`: no ground, a resistive medium with C_n/C_t = 2
-# (the body swims against the wave); `peg_array`: the nominal crawler among hexagonal pegs.
+# (the body swims against the wave); `peg_array`: the nominal crawler among hexagonal pegs;
+# `sidewinding_3d`: two orthogonal curvature waves a quarter period apart on a ground that can be
+# left (3D): the body lifts parts of itself and moves across its own axis (its speed, not its
+# stride along the wave, is the number to read).
 
 # +
 runs = {}
 print(f"{'scene':16s} {'solver':>6s} {'stride':>9s} {'speed':>8s} {'efficiency':>11s} {'wall (s)':>9s}")
-for name in ("nominal", "slope", "friction_patch", "swimming_rft", "peg_array"):
+for name in ("nominal", "slope", "friction_patch", "swimming_rft", "peg_array", "sidewinding_3d"):
     for solver in SOLVERS:
         scene, result, gait, wall = run(name, solver)
         runs[name, solver] = (scene, result)
@@ -95,9 +98,10 @@ for spacing in (0.2, 0.25, 0.4):
 if os.environ.get("FEM_ROD_DEMO_NO_GIF") is None:
     from fem_rod.viz.animate import animate
 
-    for name in ("nominal", "peg_array"):
+    for name in ("nominal", "peg_array", "sidewinding_3d"):
         scene, result = runs[name, "box"]
         print("animation:", animate(result.trajectory, scene, OUT / f"{name}.gif", frames=60))
 print("VTK series:", ", ".join(str(OUT / name / "body.pvd") for name in
-                               ("nominal", "slope", "friction_patch", "swimming_rft", "peg_array")))
+                               ("nominal", "slope", "friction_patch", "swimming_rft", "peg_array",
+                                "sidewinding_3d")))
 # -

@@ -230,7 +230,7 @@ def test_environments_demo_runs_and_writes_its_files(tmp_path):
                                text=True, env=env, timeout=600)
     assert completed.returncode == 0, completed.stderr
     lines = completed.stdout.splitlines()
-    for name in ("nominal", "slope", "friction_patch", "swimming_rft", "peg_array"):
+    for name in ("nominal", "slope", "friction_patch", "swimming_rft", "peg_array", "sidewinding_3d"):
         assert any(line.startswith(name) and " box " in line for line in lines), name
         assert (tmp_path / name / "body.pvd").exists()
     assert (tmp_path / "peg_array" / "obstacles.vtp").exists()
