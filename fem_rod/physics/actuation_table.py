@@ -169,7 +169,7 @@ def scene_actuation_problems(scene: "Scene") -> list[str]:
         if table is None or table.periodic:
             continue
         _, t, _ = read_table(table)
-        scale = scene.period if table.time_units == "periods" else 1.0
+        scale = (scene.period if table.time_units == "periods" else 1.0) * table.time_factor
         start, end = t[0] * scale, t[-1] * scale
         if start > COVER_TOL or end < scene.duration * (1.0 - COVER_TOL):
             problems.append(f"{where}.table: its t grid covers [{start:g}, {end:g}] (time units L/c), the run needs "
@@ -185,7 +185,7 @@ class TableInterpolant:
 
         s, t, a = read_table(table)
         self.s_grid = s
-        self.time_scale = period if table.time_units == "periods" else 1.0
+        self.time_scale = (period if table.time_units == "periods" else 1.0) * table.time_factor
         a = np.array(a)
         if table.periodic:
             a[-1] = a[0]
@@ -227,11 +227,11 @@ class TableInterpolant:
 
 @functools.lru_cache(maxsize=32)
 def _interpolant(path: str, variable: str, periodic: bool, time_units: str, period: float,
-                 modified: int) -> TableInterpolant:
+                 modified: int, time_factor: float = 1.0) -> TableInterpolant:
     from fem_rod.scene.model import ActuationTable
 
     table = ActuationTable.model_construct(file=path, periodic=periodic, units="scene", time_units=time_units,
-                                           variable=variable)
+                                           variable=variable, time_factor=time_factor)
     return TableInterpolant(table, period)
 
 
@@ -246,7 +246,7 @@ def interpolant(table: "ActuationTable", period: float) -> TableInterpolant:
         return known[1]
     path = Path(table.file).resolve()
     spline = _interpolant(str(path), table.variable, table.periodic, table.time_units, float(period),
-                          os.stat(path).st_mtime_ns)
+                          os.stat(path).st_mtime_ns, float(table.time_factor))
     if len(_BY_TABLE) > 64:
         _BY_TABLE.clear()
     _BY_TABLE[(id(table), period)] = (table, spline)

@@ -287,7 +287,7 @@ def _validate(model: type[BaseModel], data: dict, label: str, si: Optional[Scene
 def _explain_si(err: Mapping[str, Any], si: SceneSI) -> Optional[str]:
     """The error of a field of the dimensionless scene, told as the SI key, value and unit the user wrote."""
     loc = tuple(str(p) for p in err["loc"])
-    for length in (3, 2):
+    for length in (4, 3, 2):   # 4: a field of an [[actuation.components]] entry
         mapped = si_equivalent(loc[:length], si) if len(loc) >= length else None
         if mapped is not None:
             break
@@ -304,7 +304,7 @@ def _explain_si(err: Mapping[str, Any], si: SceneSI) -> Optional[str]:
     else:
         shown = f"{user!r}{unit_text}"
     canonical = ".".join(loc)
-    low, high = _bounds(Scene, loc[:2] if loc[0] != "ends" else loc[:3])
+    low, high = _bounds(Scene, _field_path(loc))
     if err["type"] in ("greater_than", "greater_than_equal") and low is not None:
         message = f"must be {low[0]} {low[1] * factor:.4g}{unit_text}"
     elif err["type"] in ("less_than", "less_than_equal") and high is not None:
@@ -325,9 +325,21 @@ def _explain_si(err: Mapping[str, Any], si: SceneSI) -> Optional[str]:
 _MISSING = object()
 
 
+def _field_path(loc: tuple[str, ...]) -> tuple[str, ...]:
+    """The path of a field's model: ends and actuation sub-tables are three deep (list indices dropped)."""
+    if loc[0] == "ends":
+        return loc[:3]
+    if loc[0] == "actuation" and len(loc) > 2 and loc[1] in ("components", "controller"):
+        return tuple(part for part in loc if not part.isdigit())[:3]
+    return loc[:2]
+
+
 def _lookup(table: Mapping[str, Any], keys: tuple[str, ...]):
     node: Any = table
     for key in keys:
+        if isinstance(node, list) and key.isdigit() and int(key) < len(node):   # [[actuation.components]]
+            node = node[int(key)]
+            continue
         if not isinstance(node, Mapping) or key not in node:
             return _MISSING
         node = node[key]
@@ -340,6 +352,17 @@ def _scaled(value: Any, factor: float) -> str:
     if isinstance(value, list) and all(isinstance(v, (int, float)) for v in value):
         return "[" + ", ".join(f"{v * factor:.6g}" for v in value) + "]"
     return repr(value)
+
+
+def _si_unit(loc: tuple[str, ...]) -> str:
+    """The unit of an SI file's key (components and the controller: docs/actuation.md §9)."""
+    from fem_rod.scene.actuation_units import CONTROLLER_KEYS, CONTROLLER_UNITS
+
+    if loc[:2] == ("actuation", "controller") and len(loc) == 3 and loc[2] in CONTROLLER_KEYS:
+        return CONTROLLER_UNITS[CONTROLLER_KEYS[loc[2]]]
+    if loc[:2] == ("actuation", "components") and len(loc) == 4 and loc[3] == "speed":
+        return "m/s"
+    return SI_UNITS.get(loc[:2], "")
 
 
 def _explain(model: type[BaseModel], err: Mapping[str, Any]) -> str:
@@ -355,7 +378,7 @@ def _explain(model: type[BaseModel], err: Mapping[str, Any]) -> str:
         return f"unknown key {loc[-1]!r} in [{section}]{hint}; allowed keys: {', '.join(allowed)}"
     if kind == "missing":
         return f"{where}: required value is missing"
-    unit = SI_UNITS.get(loc[:2], "") if model is SceneSI else ""
+    unit = _si_unit(loc) if model is SceneSI else ""
     bounds = _bounds_text(model, loc)
     if unit and bounds.endswith(")"):
         bounds = f"{bounds[:-1]} {unit})"
@@ -373,6 +396,8 @@ def _explain(model: type[BaseModel], err: Mapping[str, Any]) -> str:
 def _model_at(model: type[BaseModel], loc: tuple[str, ...]):
     current: Any = model
     for part in loc:
+        if part.isdigit():   # an index into a list of models
+            continue
         fields = getattr(current, "model_fields", None)
         if fields is None or part not in fields:
             return None
@@ -384,8 +409,9 @@ def _model_type(annotation):
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return annotation
     for arg in getattr(annotation, "__args__", ()):
-        if isinstance(arg, type) and issubclass(arg, BaseModel):
-            return arg
+        inner = _model_type(arg)   # Optional[list[Model]]: the model
+        if isinstance(inner, type) and issubclass(inner, BaseModel):
+            return inner
     return annotation
 
 

@@ -146,6 +146,8 @@ class ActuationTable(StrictModel):
     time_units: Literal["time", "periods"] = Field(description="unit of the table's t: 'time' (L/c) or 'periods' "
                                                                "(forcing periods of the scene)")
     variable: str = Field("a", description="NPZ / netCDF: name of the value array (t by s); the grids are 's', 't'")
+    time_factor: float = Field(1.0, gt=0, le=1e12, description="the table's t times this is in time_units (an SI "
+                                                               "file's seconds become L/c with c/L)")
 
     @model_validator(mode="after")
     def _check_file(self) -> "ActuationTable":

@@ -21,10 +21,12 @@ from __future__ import annotations
 import math
 from typing import Literal, Optional
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from fem_rod.scene.model import (Actuation, Body, Ends, Ground, InitialState, Loads, Numerics, Run,
                                  Scales, Scene, StrictModel)
+from fem_rod.scene.actuation_units import (ComponentSI, ControllerSI, actuation_si_equivalent, actuation_speed,
+                                           amplitude_scale, composed_actuation_to_dimensionless)
 
 
 class BodySI(StrictModel):
@@ -59,14 +61,33 @@ class GroundSI(StrictModel):
 
 class ActuationSI(StrictModel):
     mode: Literal["torque", "active_moment", "curvature", "damped_curvature"] = "torque"
-    amplitude: float = Field(ge=0, le=1e9, description="N m/m (torque), N m (active moment) or 1/m (curvature)")
-    wave_speed: float = Field(gt=0, le=1e4, description="wave speed c, m/s")
+    amplitude: Optional[float] = Field(None, ge=0, le=1e9, description="N m/m (torque), N m (active moment) or 1/m "
+                                                                       "(curvature)")
+    wave_speed: Optional[float] = Field(None, gt=0, le=1e4, description="wave speed c, m/s (with components: "
+                                                                        "default the first wave's speed)")
     n_w: float = Field(1.0, gt=0, le=100.0)
     phase: float = Field(0.0, ge=-1e3, le=1e3)
     direction: Literal["tail_to_head", "head_to_tail"] = "tail_to_head"
     envelope: Optional[list[list[float]]] = None
     ramp_periods: float = Field(0.0, ge=0, le=1e4)
     out_of_plane: float = Field(0.0, ge=-1e3, le=1e3)
+    # Composed actuation in SI units (fem_rod/scene/actuation_units.py, docs/actuation.md §9).
+    components: Optional[list[ComponentSI]] = None
+    controller: Optional[ControllerSI] = None
+
+    @model_validator(mode="after")
+    def _single_or_composed(self) -> "ActuationSI":
+        composed = self.components is not None or self.controller is not None
+        if not composed and self.amplitude is None:
+            raise ValueError("amplitude: required for the single wave (or give [[actuation.components]])")
+        if not composed and self.wave_speed is None:
+            raise ValueError("wave_speed: required for the single wave, m/s")
+        clash = [name for name in ("mode", "amplitude", "phase", "envelope", "ramp_periods", "out_of_plane")
+                 if composed and name in self.model_fields_set]
+        if clash:
+            raise ValueError(f"actuation: {', '.join(clash)} belong to the single wave; with "
+                             f"[[actuation.components]] or [actuation.controller] give them per component")
+        return self
 
 
 class InitialSI(StrictModel):
@@ -158,7 +179,9 @@ def si_to_dimensionless(si: SceneSI) -> dict:
         if gr.mu_b is not None:
             ground["kappa1_backward"] = gr.mu_b / gr.mu_n
         out["ground"] = ground
-    if si.actuation is not None:
+    if si.actuation is not None and (si.actuation.components is not None or si.actuation.controller is not None):
+        out["actuation"] = composed_actuation_to_dimensionless(si.actuation, L, m, c)
+    elif si.actuation is not None:
         a = si.actuation
         amplitude_scale = _amplitude_scale(a.mode, L, m, c)[0]
         out["actuation"] = {
@@ -225,9 +248,12 @@ def si_equivalent(loc: tuple[str, ...], si: SceneSI) -> Optional[tuple[tuple[str
         ("initial", "twist_velocity"): (("initial", "twist_velocity"), c / L, "rad/s"),
         ("loads", "gravity"): (("loads", "gravity"), c ** 2 / L, "m/s^2"),
     }
-    if si.actuation is not None:
+    if si.actuation is not None and si.actuation.amplitude is not None:
         scale, unit = _amplitude_scale(si.actuation.mode, L, m, c)
         table[("actuation", "amplitude")] = (("actuation", "amplitude"), scale, unit)
+    composed = actuation_si_equivalent(tuple(loc), si.actuation, L, m, c)
+    if composed is not None:
+        return composed
     if len(loc) == 3 and loc[0] == "ends":
         end_units = {"position": (L, "m"), "velocity": (c, "m/s"), "amplitude": (L, "m"),
                      "force": (m * c ** 2, "N"), "moment": (m * L * c ** 2, "N m"), "frequency": (c / L, "Hz")}
@@ -239,17 +265,14 @@ def si_equivalent(loc: tuple[str, ...], si: SceneSI) -> Optional[tuple[tuple[str
 def _speed(si: SceneSI) -> float:
     """The speed scale c: the wave speed, else scales.speed, else the bending speed sqrt(EI/(m L²))."""
     b = si.body
-    if si.actuation is not None:
-        return si.actuation.wave_speed
+    if si.actuation is not None and actuation_speed(si.actuation) is not None:
+        return actuation_speed(si.actuation)
     if si.scales.speed is not None:
         return si.scales.speed
     return math.sqrt(b.EI / (b.mass_per_length * b.length ** 2))
 
 
-def _amplitude_scale(mode: str, L: float, m: float, c: float) -> tuple[float, str]:
-    """SI per dimensionless amplitude of each actuation mode, and its unit."""
-    return {"torque": (m * c ** 2, "N m/m"), "active_moment": (m * L * c ** 2, "N m"),
-            "curvature": (1.0 / L, "1/m"), "damped_curvature": (1.0 / L, "1/m")}[mode]
+_amplitude_scale = amplitude_scale   # SI per dimensionless amplitude of each mode, and its unit
 
 
 def dimensionless_groups(scene: Scene) -> dict[str, float]:
