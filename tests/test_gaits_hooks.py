@@ -52,7 +52,9 @@ def test_an_open_loop_controller_reproduces_the_open_loop_run(solver):
 FREE = dict(body={"EI": 5.0, "alpha": 0.2}, numerics={"N": 21, "dt": 0.02}, run={"periods": 1.0})
 
 
-@pytest.mark.parametrize("dim,solver", [(2, "box"), (3, "box"), pytest.param(2, "fem", marks=SOLVERS[1].marks)])
+@pytest.mark.parametrize("dim,solver", [(2, "box"), (3, "box"), pytest.param(2, "fem", marks=SOLVERS[1].marks),
+                                        # 3D: the free rod's form of test_fem_spatial's saved-state test (shared)
+                                        pytest.param(3, "fem", marks=[*SOLVERS[1].marks, pytest.mark.compat])])
 def test_a_uniform_explicit_force_accelerates_the_centre_of_mass(dim, solver):
     scene = make_scene(dim=dim, **FREE)
     force = np.array([0.3, -0.2, 0.1 if dim == 3 else 0.0])
