@@ -122,6 +122,11 @@ def test_si_errors_are_told_in_the_files_units(tmp_path):
     text = problems({"components": [{"shape": "table", "mode": "curvature", "table": {
         "file": "k.npz", "periodic": True, "units": "N m", "time_units": "s"}}]})
     assert "'N m' does not fit mode = 'curvature'" in text and "'1/m'" in text
+    s, t = np.linspace(0.0, 1.0, 11), np.linspace(0.0, 1.5, 7)   # seconds: 0.75 L/c of a 1 L/c run
+    short = write_kymograph(tmp_path / "short.npz", s, t, np.outer(t, s))
+    text = problems({"wave_speed": C, "components": [{"shape": "table", "mode": "curvature", "table": {
+        "file": short, "periodic": False, "units": "1/m", "time_units": "s"}}]})
+    assert "its t grid covers [0, 1.5] (time units s), the run needs [0, 2]" in text
     assert "amplitude: required" in problems({"components": [{"shape": "wave", "speed": C}]})
     assert "belong to the single wave" in problems({"amplitude": 1.0, "components": [wave]})
     assert "amplitude: required for the single wave" in problems({"wave_speed": C})

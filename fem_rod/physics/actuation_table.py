@@ -172,8 +172,10 @@ def scene_actuation_problems(scene: "Scene") -> list[str]:
         scale = (scene.period if table.time_units == "periods" else 1.0) * table.time_factor
         start, end = t[0] * scale, t[-1] * scale
         if start > COVER_TOL or end < scene.duration * (1.0 - COVER_TOL):
-            problems.append(f"{where}.table: its t grid covers [{start:g}, {end:g}] (time units L/c), the run needs "
-                            f"[0, {scene.duration:g}]; extend it or declare it periodic")
+            # an SI file's table is told in seconds (docs/actuation.md §9)
+            unit, per = ("s", scene.scales.length / scene.scales.speed) if scene.scales.units == "SI" else ("L/c", 1.0)
+            problems.append(f"{where}.table: its t grid covers [{start * per:g}, {end * per:g}] (time units {unit}), "
+                            f"the run needs [0, {scene.duration * per:g}]; extend it or declare it periodic")
     return problems
 
 
