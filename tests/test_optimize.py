@@ -203,11 +203,79 @@ def test_unit_box_maps_and_constraint_slopes_are_consistent():
 
 
 @pytest.mark.slow
-def test_a_cma_generation_runs_on_local_processes_as_it_runs_serially(tmp_path):
-    data = _spec(tmp_path, budget=4, method="cma", seed=11, options={"popsize": 4},
+def test_cma_generations_on_local_processes_and_on_dask_record_the_serial_evaluations(tmp_path):
+    import distributed
+
+    data = _spec(tmp_path, budget=8, method="cma", seed=11, options={"popsize": 4},
                  parameters={"Q": {"lower": 10.0, "upper": 100.0}, "kappa2": {"lower": 4.0, "upper": 12.0}})
     spec = optimize_spec_from_dict(data, tmp_path)
     serial = run_optimization(spec, tmp_path / "serial.json", progress=False, plots=False)
     parallel = run_optimization(spec, tmp_path / "parallel.json", workers=2, progress=False, plots=False)
-    assert parallel.computed == serial.computed == 4
-    assert sorted(map(repr, _trace(tmp_path / "parallel.json"))) == sorted(map(repr, _trace(tmp_path / "serial.json")))
+    # one in-process worker thread: the --scheduler path (Client, executor, futures) without spawning
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, host="127.0.0.1",
+                                       dashboard_address=None, silence_logs=40)
+    try:
+        dask = run_optimization(spec, tmp_path / "dask.json", scheduler=cluster.scheduler_address, progress=False,
+                                plots=False)
+    finally:
+        cluster.close()
+    assert dask.computed == parallel.computed == serial.computed == 8       # two generations: the second
+    reference = sorted(map(repr, _trace(tmp_path / "serial.json")))       # depends on the first's values
+    assert sorted(map(repr, _trace(tmp_path / "parallel.json"))) == reference
+    assert sorted(map(repr, _trace(tmp_path / "dask.json"))) == reference
+    assert len({repr(e[1]) for e in _trace(tmp_path / "dask.json")}) == 8
+
+
+# -- scenes with an [environment] ----------------------------------------------------------
+PEGS = SCENES / "peg_array.toml"
+
+
+def _pegs(tmp_path, **changes):
+    return _spec(tmp_path, **{"scene": str(PEGS), "set": {"N": 11, "periods": 2, "run.measure_periods": 1,
+                                                         "peg_spacing": 0.3},
+                              "objective": {"observable": "speed", "sense": "maximize"}, **changes})
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"method": "l-bfgs-b"}, "method = 'l-bfgs-b': the scene has an [environment] table, and the limit-cycle "
+                             "sensitivities that give l-bfgs-b its gradients do not linearise the environment"),
+    ({"protocol": "steady"}, "protocol = 'steady': environment.obstacles depends on where the body is"),
+])
+def test_environment_scenes_refuse_gradients_and_the_steady_protocol(tmp_path, changes, message):
+    done = _cli("optimize", _write(tmp_path, _pegs(tmp_path, **changes)))
+    assert done.returncode == 2, done.stderr
+    assert message in done.stderr and "Traceback" not in done.stderr
+    assert not (tmp_path / "history.json").exists()
+
+
+def test_a_peg_array_gait_is_optimised_with_finite_runs(tmp_path):
+    from fem_rod.protocols import measure_run
+
+    spec = optimize_spec_from_dict(_pegs(tmp_path, budget=3), tmp_path)
+    report = run_optimization(spec, tmp_path / "history.json", progress=False)
+    assert [e.status for e in report.history.evaluations] == ["completed"] * 3
+    best = report.history.best()
+    direct = measure_run(spec.scene_at(best.parameters), "box").data
+    assert best.objective == direct["speed"] > 0
+    assert "[environment.obstacles]" in (tmp_path / "history.best.toml").read_text()
+
+
+# -- objectives: every real-valued gait observable of the run JSON ----------------------------
+def test_every_real_gait_observable_of_the_run_json_is_an_objective(tmp_path):
+    from fem_rod.protocols import measure_run
+    from fem_rod.scene import load_scene
+    from fem_rod.studies.optimize_spec import OBJECTIVES
+
+    data = measure_run(load_scene(NOMINAL, ["N=11", "periods=3", "run.measure_periods=3"]), "box").data
+    metrics = {"stride", "speed", "thrust", "drag", "muscle_power", "efficiency", "shape_ratio", "max_curvature",
+               "curvature_amplitude", "amplitude_to_wavelength", "periodicity_residual", "drift_estimate"}
+    assert metrics <= set(OBJECTIVES)
+    for name in OBJECTIVES:
+        assert isinstance(data[name], float), name      # in the JSON, a number at this run
+    # drift_estimate was missing from the old hand-kept list: now it is an objective, measured as the run measures it
+    spec = optimize_spec_from_dict(_spec(tmp_path, budget=2, set={"N": 11, "periods": 3, "run.measure_periods": 3},
+                                         objective={"observable": "drift_estimate", "sense": "minimize"},
+                                         parameters={"Q": {"lower": 60.0, "upper": 70.0, "start": 66.0}}), tmp_path)
+    report = run_optimization(spec, tmp_path / "history.json", progress=False, plots=False)
+    first = report.history.evaluations[0]
+    assert first.parameters == {"Q": 66.0} and first.objective == data["drift_estimate"]

@@ -44,15 +44,16 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Optional
 
+from fem_rod.observables.gait import GaitMetrics
 from fem_rod.scene import SceneError, load_scene
 from fem_rod.scene.model import Scene
 from fem_rod.solvers import SOLVERS
 from fem_rod.studies.parameters import override_texts, resolve_parameter
-from fem_rod.studies.point import OUTPUT_OBSERVABLES
 from fem_rod.studies.sensitivity import OBSERVABLES as DIFFERENTIABLE
 from fem_rod.studies.sweep_spec import override_text
 
@@ -66,9 +67,17 @@ TOP_LEVEL_KEYS = ("scene", "output", "solver", "protocol", "method", "budget", "
 PARAMETER_KEYS = ("lower", "upper", "scale", "start")
 CONSTRAINT_KEYS = ("max", "min")
 OPTION_KEYS = ("sigma0", "popsize", "penalty", "landscape")
-OBJECTIVES = tuple(name for name in OUTPUT_OBSERVABLES if name not in (
-    "periodic", "steady", "periods_measured", "t_end", "wall_time_s", "setup_time_s", "n_steps", "substeps",
-    "rejected_steps", "newton_iterations", "curvature_wave_direction"))
+
+
+def gait_observables() -> tuple[str, ...]:
+    """The real-valued gait observables of ``fem-rod run --json``: every ``float`` (or optional ``float``)
+    field of :class:`fem_rod.observables.gait.GaitMetrics` (MODEL.md §9), which ``report.summary`` copies
+    into the JSON by name. Derived, not listed, so an observable added there is an objective at once."""
+    hints = typing.get_type_hints(GaitMetrics)
+    return tuple(name for name, hint in hints.items() if name != "period" and hint in (float, Optional[float]))
+
+
+OBJECTIVES = gait_observables()
 MAX_BUDGET = 100_000
 MAX_LANDSCAPE = 41
 
@@ -245,6 +254,7 @@ def optimize_spec_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".",
             except SceneError as exc:
                 problems += [f"{where}.{label} = {value!r}: {p}" for p in exc.problems]
         parameters.append(parameter)
+    problems += environment_problems(base, method, protocol)
     if protocol != "steady" and method in GRADIENT_METHODS:
         problems.append(f"method = {method!r}: gradients are those of the limit cycle; needs protocol = 'steady'")
     if method in GRADIENT_METHODS:
@@ -266,6 +276,24 @@ def optimize_spec_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".",
                         data["objective"].get("sense", "maximize"), fixed, tuple(parameters), constraints,
                         float(options.get("sigma0", 0.25)), options.get("popsize"), float(options.get("penalty", 1e3)),
                         landscape, base)
+
+
+def environment_problems(scene: Scene, method: str, protocol: str) -> list[str]:
+    """What a scene with an ``[environment]`` table cannot give this method and protocol: the limit-cycle
+    gradients (the sensitivities do not linearise the environment terms), and the limit cycle itself
+    where the surroundings depend on position or heading (pegs, friction maps, terrain, a slope)."""
+    if scene.environment is None:
+        return []
+    from fem_rod.studies.steady import steady_environment_problems
+
+    problems = []
+    if method in GRADIENT_METHODS:
+        problems.append(f"method = {method!r}: the scene has an [environment] table, and the limit-cycle "
+                        f"sensitivities that give {method} its gradients do not linearise the environment terms "
+                        f"(docs/sensitivities.md); use a derivative-free method: cma, nelder-mead or powell")
+    if protocol == "steady":
+        problems += [p.replace("run.protocol", "protocol") for p in steady_environment_problems(scene)]
+    return problems
 
 
 def _current_value(name: str, scene: Scene) -> float | None:

@@ -149,6 +149,27 @@ def _totals(steady: SteadyState, evaluations: int, started: float) -> SteadyStat
     return steady
 
 
+def steady_environment_problems(scene: Scene) -> list[str]:
+    """Why the limit cycle of ``scene`` is not defined by this protocol's state (empty when it is).
+
+    The cycle state holds no position or heading (the rigid rotation is removed and the tail stays
+    where it is, :meth:`set_cycle_state`): a fixed point is a periodic orbit only when the
+    surroundings look the same from every position and heading. Obstacles, friction maps, terrain
+    and a slope do not; a uniform medium and static friction do.
+    """
+    env = scene.environment
+    if env is None:
+        return []
+    varying = [name for name, present in (("obstacles", env.obstacles is not None),
+                                          ("friction_map", env.friction_map is not None),
+                                          ("height", env.height is not None), ("slope", env.tilted)) if present]
+    if not varying:
+        return []
+    return [f"run.protocol = 'steady': environment.{', environment.'.join(varying)} depends on where the body "
+            f"is or which way it faces, and the limit-cycle state holds neither (a shifted or turned crawler "
+            f"is the same state): use run.protocol = 'finite'"]
+
+
 def shoot_cycle(scene: Scene, solver: str = "box", tol: float = 1e-8, max_evaluations: int = 300,
                 progress: bool = False, start: np.ndarray | None = None) -> SteadyState:
     """Shoot for the limit cycle of ``scene`` from its transient (or from ``start``).
@@ -160,6 +181,8 @@ def shoot_cycle(scene: Scene, solver: str = "box", tol: float = 1e-8, max_evalua
     if scene.dim != 2:
         raise UnsupportedScene([f"run.protocol = 'steady' is implemented for planar scenes only, with the "
                                 f"box or fem solver (not {solver!r} with dim = {scene.dim})"], "scene")
+    if steady_environment_problems(scene):
+        raise UnsupportedScene(steady_environment_problems(scene), "scene")
     rod = make_solver(solver, scene)
     if not isinstance(rod, CycleState):
         raise UnsupportedScene([f"run.protocol = 'steady': the {solver} solver offers no cycle state"], "scene")
