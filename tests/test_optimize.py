@@ -211,9 +211,9 @@ def test_cma_generations_on_local_processes_and_on_dask_record_the_serial_evalua
     spec = optimize_spec_from_dict(data, tmp_path)
     serial = run_optimization(spec, tmp_path / "serial.json", progress=False, plots=False)
     parallel = run_optimization(spec, tmp_path / "parallel.json", workers=2, progress=False, plots=False)
-    # one in-process worker thread: the --scheduler path (Client, executor, futures) without spawning
-    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, host="127.0.0.1",
-                                       dashboard_address=None, silence_logs=40)
+    # one worker thread in this process behind a tcp scheduler: the --scheduler path (Client, executor, futures)
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://",
+                                       host="127.0.0.1", dashboard_address=None, silence_logs=40)
     try:
         dask = run_optimization(spec, tmp_path / "dask.json", scheduler=cluster.scheduler_address, progress=False,
                                 plots=False)
