@@ -35,17 +35,26 @@ def main() -> None:
         spec = optimize_spec_from_dict(data, SPEC.parent, f"spacing_{spacing:g}", str(SPEC))
         report = run_optimization(spec, args.out / f"spacing_{spacing:g}.json", workers=args.workers, progress=False)
         best = report.history.best()
-        nominal = measure_run(spec.scene_at({"n_w": 1.0, "Q": 66.0}), spec.solver).data
-        best_run = measure_run(spec.scene_at(best.parameters), spec.solver).data
+        nominal_scene, best_scene = spec.scene_at({"n_w": 1.0, "Q": 66.0}), spec.scene_at(best.parameters)
+        nominal = measure_run(nominal_scene, spec.solver).data
+        best_run = measure_run(best_scene, spec.solver).data
+        # the same two gaits at half the time step: how much of the difference the numerics decide
+        halved = [measure_run(scene.model_copy(update={"numerics": scene.numerics.model_copy(
+            update={"dt": scene.numerics.dt / 2})}), spec.solver).data for scene in (nominal_scene, best_scene)]
         row = {"spacing": spacing, "evaluations": len(report.history.evaluations),
                "failed": sum(e.status != "completed" for e in report.history.evaluations), "best": best.parameters,
                "speed": best_run["speed"], "stride": best_run["stride"], "nominal_speed": nominal["speed"],
-               "nominal_stride": nominal["stride"], "wall_time_s": report.wall_time_s}
+               "nominal_stride": nominal["stride"], "stride_per_period": best_run["stride_per_period"],
+               "nominal_stride_per_period": nominal["stride_per_period"], "half_dt_stride": halved[1]["stride"],
+               "half_dt_speed": halved[1]["speed"], "half_dt_nominal_stride": halved[0]["stride"],
+               "half_dt_nominal_speed": halved[0]["speed"], "wall_time_s": report.wall_time_s}
         rows.append(row)
         print(f"spacing = {spacing:g} L: best speed {row['speed']:.4g} (nominal wave {row['nominal_speed']:.4g}) at "
               + ", ".join(f"{k} = {v:.4g}" for k, v in best.parameters.items())
               + f"; stride {row['stride']:+.4g} (nominal {row['nominal_stride']:+.4g}); {row['evaluations']} "
-              f"evaluations, {row['failed']} failed, {report.wall_time_s:.0f} s", flush=True)
+              f"evaluations, {row['failed']} failed, {report.wall_time_s:.0f} s; at dt/2: best speed "
+              f"{row['half_dt_speed']:.4g}, stride {row['half_dt_stride']:+.4g}, nominal speed "
+              f"{row['half_dt_nominal_speed']:.4g}, stride {row['half_dt_nominal_stride']:+.4g}", flush=True)
     (args.out / "fastest_through_pegs.json").write_text(json.dumps(rows, indent=1))
     print("table:", args.out / "fastest_through_pegs.json")
 
