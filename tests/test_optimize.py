@@ -147,9 +147,10 @@ def test_resume_after_kill_9_gives_the_same_history(tmp_path):
 
 
 # -- the optimisers find a known optimum ------------------------------------------------
-# Stride of the nominal crawler's limit cycle against n_w near 1 (N = 21): a smooth valley with
-# its minimum (the fastest backward crawl) near n_w = 1.004, located by a dense sweep.
-VALLEY = {"N": 21, "run.measure_periods": 1}
+# Stride of the nominal crawler's limit cycle against n_w near 1 (N = 15): a smooth valley with
+# its minimum (the fastest backward crawl) near n_w = 1.005, located by a dense sweep. A transient of
+# 3 periods is enough to start the shooting (the cycle is the same to 1e-9 as from 20 periods).
+VALLEY = {"N": 15, "periods": 3, "run.measure_periods": 1}
 VALLEY_RANGE = (0.985, 1.02)
 
 
@@ -175,7 +176,7 @@ def test_optimisers_land_on_the_swept_minimum(tmp_path, valley_minimum, method):
     if method == "cma":   # CMA-ES needs two parameters: Q~ barely moves the stride here
         parameters["Q"] = {"lower": 60.0, "upper": 70.0, "start": 66.0}
         options = {"popsize": 4, "sigma0": 0.3}
-    data = _spec(tmp_path, method=method, protocol="steady", budget=24 if method != "cma" else 32, seed=5,
+    data = _spec(tmp_path, method=method, protocol="steady", budget=16, seed=5,
                  objective={"observable": "stride", "sense": "minimize"}, set=dict(VALLEY), parameters=parameters,
                  options=options)
     report = run_optimization(optimize_spec_from_dict(data, tmp_path), tmp_path / "history.json", progress=False,
