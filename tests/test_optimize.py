@@ -249,6 +249,17 @@ def test_environment_scenes_refuse_gradients_and_the_steady_protocol(tmp_path, c
     assert not (tmp_path / "history.json").exists()
 
 
+def test_the_steady_protocol_refuses_surroundings_that_depend_on_position(tmp_path):
+    done = _cli("run", PEGS, "--protocol", "steady", "--set", "N=11")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "run.protocol = 'steady': environment.obstacles depends on where the body is" in done.stderr
+    from fem_rod.scene import load_scene
+    from fem_rod.studies.steady import steady_environment_problems
+
+    swimming = load_scene(NOMINAL, ["C_t=1.0", "C_n=2.0"])      # a uniform medium looks the same everywhere
+    assert swimming.environment is not None and steady_environment_problems(swimming) == []
+
+
 def test_a_peg_array_gait_is_optimised_with_finite_runs(tmp_path):
     from fem_rod.protocols import measure_run
 
