@@ -77,6 +77,7 @@ def summary(result: Result, gait: Optional[GaitMetrics]) -> dict:
         "tip_position": _finite_list(traj["r"][-1, -1]),
         "tail_position": _finite_list(traj["r"][-1, 0]),
         "tip_displacement": _finite_list(traj["r"][-1, -1] - traj["r"][0, -1]),
+        "hooks": result.extras.get("hooks"),   # names of the Python hooks / controller of the run, if any
     }
     from fem_rod.observables.contact import contact_observables
 
@@ -88,7 +89,7 @@ def summary(result: Result, gait: Optional[GaitMetrics]) -> dict:
     keys = ("stride", "stride_per_period", "travel_direction", "efficiency", "shape_ratio", "max_curvature",
             "curvature_amplitude", "amplitude_to_wavelength", "curvature_wave_direction", "speed",
             "mean_velocity", "thrust", "drag", "muscle_power", "periodic", "steady", "periodicity_residual",
-            "drift_estimate",
+            "drift_estimate", "wavelength", "frequency", "wave_speed_body", "slip", "cost_of_transport",
             "periods_measured", "window", "notes")
     if gait is None or static:   # a static solve has no gait, whatever was measured
         out.update({k: None for k in keys})

@@ -64,7 +64,7 @@ class StepInputs:
     torque: np.ndarray
     par: np.ndarray
     r_history: np.ndarray
-    environment: tuple = ()   # the rows' environment arguments (BoxLevels._environment_arguments), or ()
+    environment: tuple = ()   # the rows' trailing arguments: environment, hook loads (BoxLevels._row_extras)
 
     @property
     def rows(self) -> tuple:
@@ -146,7 +146,11 @@ class PlanarBoxSolver(BoxLevels):
     def _actuation(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(M_act,b at nodes, Q_b at cell midpoints) at time ``t`` (:func:`fem_rod.physics.actuation.muscle_loads`)."""
         act, body = self.scene.actuation, self.scene.body
-        return muscle_loads(act, body, self.s, t)[0][:, 2], muscle_loads(act, body, self.s_mid, t)[1][:, 2]
+        active, torque = muscle_loads(act, body, self.s, t)[0][:, 2], muscle_loads(act, body, self.s_mid, t)[1][:, 2]
+        if self.hooks is not None:   # Python hooks and controllers: once per step, from the accepted level
+            hook_active, hook_torque = self._hook_muscles(t, prepare=True)
+            active, torque = active + hook_active[:, 2], torque + hook_torque[:, 2]
+        return active, torque
 
     # -- stepping ------------------------------------------------------
     def step_inputs(self, t_new: float) -> StepInputs:
@@ -176,7 +180,7 @@ class PlanarBoxSolver(BoxLevels):
         par[eq.P_C0] = c0
         if self._ends_or_loads:
             self._set_ends_and_loads(par, t_new)
-        environment = self._environment_arguments((a1, a2), dt, current, previous)
+        environment = self._row_extras(self._environment_arguments((a1, a2), dt, current, previous), t_new)
         return StepInputs(t_new, dt, a0, a1, a2, history, strain_history, active, torque, par, r_history,
                           environment)
 
@@ -282,7 +286,10 @@ class PlanarBoxSolver(BoxLevels):
         frames = planar_frames(y[:, THETA])
         tangent, normal, binormal = frames[:, 0], frames[:, 1], frames[:, 2]
         par = self._par
-        active = muscle_loads(self.scene.actuation, self.scene.body, self.s, level.t)[0][:, 2] + self._natural_moment
+        muscles = muscle_loads(self.scene.actuation, self.scene.body, self.s, level.t)
+        if self.hooks is not None:
+            muscles = self._sampled_muscles(muscles, level.t)
+        active = muscles[0][:, 2] + self._natural_moment
         moment = moment_component(par[eq.P_EI], y[:, CURV], rate[:, CURV], par[eq.P_ALPHA], active)
         velocity = np.zeros_like(tangent) if self.static else y[:, V_TAN, None] * tangent + y[:, V_NOR, None] * normal
         primal = PrimalFields(
@@ -290,4 +297,4 @@ class PlanarBoxSolver(BoxLevels):
             T=y[:, T_TAN, None] * tangent + y[:, T_NOR, None] * normal, M=moment[:, None] * binormal,
             Omega=y[:, CURV, None] * binormal, Omega_dot=rate[:, CURV, None] * binormal,
             omega=rate[:, THETA, None] * binormal, eps=level.eps.copy(), at_cells=True)
-        return complete_sample(primal, self.scene, self.static)
+        return complete_sample(primal, self.scene, self.static, muscles if self.hooks is not None else None)

@@ -77,7 +77,7 @@ def nodal_moment(curvature, curvature_history, active, par):
 
 @numba.njit(cache=True)
 def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac_right, with_jacobian,
-             env_par=None, env_fields=None, env_cell=None, env_scratch=None):
+             env_par=None, env_fields=None, env_cell=None, env_scratch=None, load=None):
     """The six box equations of one cell, and their derivatives by the two nodes.
 
     Each row is a difference term over ``Δs`` plus a function ``G(u)`` of the
@@ -85,7 +85,8 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     ``∂R/∂y_l = -D/Δs + ½ ∂G/∂u`` and ``∂R/∂y_r = D/Δs + ½ ∂G/∂u``. With an environment
     (``env_par``, ``env_fields``, this cell's ``env_cell``: :mod:`fem_rod.solvers.box.environment`;
     ``env_scratch``: its work space, allocated once per assembly) its load joins the momentum and
-    moment rows.
+    moment rows. ``load``: an explicit extra force (global x, y) and couple (z) per unstretched length
+    on the cell (Python hooks, docs/actuation.md §7), the force turned into the cell's mean frame like gravity.
     """
     ds, c0, mass = par[P_DS], par[P_C0], par[P_MASS]
     eps_slope = strain_slope(par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0)
@@ -144,6 +145,15 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
         out[0] += env_out[0]
         out[1] += env_out[1]
         out[5] += env_out[2]
+    load_t = load_n = 0.0
+    if load is not None:
+        theta = 0.5 * (yl[4] + yr[4])
+        cos_t, sin_t = np.cos(theta), np.sin(theta)
+        load_t = load[0] * cos_t + load[1] * sin_t
+        load_n = -load[0] * sin_t + load[1] * cos_t
+        out[0] += load_t
+        out[1] += load_n
+        out[5] += load[2]
     if not with_jacobian:
         return
     g = np.zeros((N_FIELDS, N_FIELDS))  # ∂G/∂u
@@ -180,6 +190,9 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
             g[0, j] += env_slopes[0, j]
             g[1, j] += env_slopes[1, j]
             g[5, j] += env_slopes[2, j]
+    if load is not None:
+        g[0, 4] += load_n
+        g[1, 4] -= load_t
     for i in range(N_FIELDS):
         for j in range(N_FIELDS):
             jac_left[i, j] = 0.5 * g[i, j]
@@ -225,10 +238,12 @@ def end_rows(y, h, active, par, base, out, jac):
 
 
 @numba.njit(cache=True)
-def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, env_par=None, env_fields=None, env_cells=None):
+def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, env_par=None, env_fields=None, env_cells=None,
+             loads=None):
     """Residual ``rhs`` (flat, rows ordered tail BC, boxes, head BC) and band matrix ``ab``.
 
-    ``env_par``, ``env_fields``, ``env_cells`` (one row a cell): the environment, if the scene has one.
+    ``env_par``, ``env_fields``, ``env_cells`` (one row a cell): the environment, if the scene has one;
+    ``loads`` (N-1, 3): explicit extra loads of the cells (global f_x, f_y and q_z), or None.
 
     ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`).
 
@@ -252,13 +267,22 @@ def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, env_par=None
     env_scratch = np.zeros(PLANAR_SCRATCH)   # the environment's work space (unused without one)
     for k in range(last):
         row0 = TAIL_ROWS + N_FIELDS * k
-        if env_par is None:
-            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
-                     torque[k], par, out, jac_left, jac_right, with_jacobian)
+        if loads is None:   # (simple `is None` tests: numba prunes the branches it cannot type)
+            if env_par is None:
+                box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
+                         torque[k], par, out, jac_left, jac_right, with_jacobian)
+            else:
+                box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
+                         torque[k], par, out, jac_left, jac_right, with_jacobian, env_par, env_fields, env_cells[k],
+                         env_scratch)
         else:
-            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
-                     torque[k], par, out, jac_left, jac_right, with_jacobian, env_par, env_fields, env_cells[k],
-                     env_scratch)
+            if env_par is None:
+                box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
+                         torque[k], par, out, jac_left, jac_right, with_jacobian, None, None, None, None, loads[k])
+            else:
+                box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
+                         torque[k], par, out, jac_left, jac_right, with_jacobian, env_par, env_fields, env_cells[k],
+                         env_scratch, loads[k])
         for i in range(N_FIELDS):
             rhs[row0 + i] = out[i]
         if not with_jacobian:
@@ -274,7 +298,7 @@ def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, env_par=None
 
 @numba.njit(cache=True)
 def solve_step(history, strain_history, active, torque, par, y0, tol, residual_tol, max_iter, min_step,
-               env_par=None, env_fields=None, env_cells=None):
+               env_par=None, env_fields=None, env_cells=None, loads=None):
     """Newton solve of one time step (pattern and convergence test of :mod:`fem_rod.solvers.newton`).
 
     Returns (y, status, iterations, scaled residual, scaled full Newton step).
@@ -282,7 +306,7 @@ def solve_step(history, strain_history, active, torque, par, y0, tol, residual_t
     ab, rhs, delta, ipiv, ints, weights = newton.workspace(y0.size, BANDS[0], BANDS[1])
     y = y0.copy()
     trial = np.empty_like(y)
-    assemble(y, history, strain_history, active, torque, par, ab, rhs, True, env_par, env_fields, env_cells)
+    assemble(y, history, strain_history, active, torque, par, ab, rhs, True, env_par, env_fields, env_cells, loads)
     norm = newton.norm(rhs)
     residual, newton_step = np.inf, np.inf
     for iteration in range(1, max_iter + 1):
@@ -294,7 +318,7 @@ def solve_step(history, strain_history, active, torque, par, y0, tol, residual_t
         while True:
             newton.trial_point(y, delta, step, trial)
             assemble(trial, history, strain_history, active, torque, par, ab, rhs, False, env_par, env_fields,
-                     env_cells)
+                     env_cells, loads)
             trial_norm = newton.norm(rhs)
             if newton.line_search_done(trial_norm, norm, step, min_step):
                 break
@@ -303,6 +327,6 @@ def solve_step(history, strain_history, active, torque, par, y0, tol, residual_t
                                                              residual_tol)
         if status >= 0:
             return y, status, iteration, residual, newton_step
-        assemble(y, history, strain_history, active, torque, par, ab, rhs, True, env_par, env_fields, env_cells)
+        assemble(y, history, strain_history, active, torque, par, ab, rhs, True, env_par, env_fields, env_cells, loads)
         norm = newton.norm(rhs)
     return y, newton.MAX_ITER, max_iter, residual, newton_step
