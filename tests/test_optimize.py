@@ -280,14 +280,17 @@ def test_every_real_gait_observable_of_the_run_json_is_an_objective(tmp_path):
 
     data = measure_run(load_scene(NOMINAL, ["N=11", "periods=3", "run.measure_periods=3"]), "box").data
     metrics = {"stride", "speed", "thrust", "drag", "muscle_power", "efficiency", "shape_ratio", "max_curvature",
-               "curvature_amplitude", "amplitude_to_wavelength", "periodicity_residual", "drift_estimate"}
+               "curvature_amplitude", "amplitude_to_wavelength", "periodicity_residual", "drift_estimate",
+               "cost_of_transport", "slip", "wavelength", "frequency", "wave_speed_body"}     # issue 13's too
     assert metrics <= set(OBJECTIVES)
     for name in OBJECTIVES:
         assert isinstance(data[name], float), name      # in the JSON, a number at this run
-    # drift_estimate was missing from the old hand-kept list: now it is an objective, measured as the run measures it
-    spec = optimize_spec_from_dict(_spec(tmp_path, budget=2, set={"N": 11, "periods": 3, "run.measure_periods": 3},
-                                         objective={"observable": "drift_estimate", "sense": "minimize"},
-                                         parameters={"Q": {"lower": 60.0, "upper": 70.0, "start": 66.0}}), tmp_path)
-    report = run_optimization(spec, tmp_path / "history.json", progress=False, plots=False)
-    first = report.history.evaluations[0]
-    assert first.parameters == {"Q": 66.0} and first.objective == data["drift_estimate"]
+    # neither was in the old hand-kept list: now they are objectives, measured as the run measures them
+    for observable in ("drift_estimate", "cost_of_transport"):
+        spec = optimize_spec_from_dict(_spec(tmp_path, budget=2, set={"N": 11, "periods": 3, "run.measure_periods": 3},
+                                             objective={"observable": observable, "sense": "minimize"},
+                                             parameters={"Q": {"lower": 60.0, "upper": 70.0, "start": 66.0}}),
+                                       tmp_path)
+        report = run_optimization(spec, tmp_path / f"{observable}.json", progress=False, plots=False)
+        first = report.history.evaluations[0]
+        assert first.parameters == {"Q": 66.0} and first.objective == data[observable]
