@@ -78,6 +78,7 @@ class EnvironmentCoefficients:
     C_n: Any
     fields: EnvironmentFields
     obstacles: Any = None      # forms/obstacles.py ObstacleCoefficients, only with obstacles (its own variant)
+    roll_arm: Any = None       # the lever arm ℓ of the contact's roll friction (None: no such term)
 
 
 def softplus(x):
@@ -139,6 +140,9 @@ def ground_loads(r, v, omega, tau, e, c: EnvironmentCoefficients, dim: int):
     scale = scale * (1.0 + (c.static_ratio - 1.0) * ufl.exp(-(u_t ** 2 + u_n ** 2) / c.stribeck_speed ** 2))
     friction = -scale * (ratio * u_t * t_hat + u_n * n_hat) / speed
     couple = -c.roll_radius * ufl.cross(nu, friction) if dim == 3 else ufl.as_vector((0.0, 0.0, 0.0))
+    if dim == 3 and c.roll_arm is not None:   # the belly resists the spin about the axis (docs/environment.md §2.1)
+        spin = c.roll_arm * ufl.dot(omega, tau)
+        couple = couple - (scale * c.roll_arm) * spin / ufl.sqrt(spin ** 2 + c.eps_v ** 2) * tau
     return c.ground * (force + friction), c.ground * couple
 
 

@@ -84,7 +84,8 @@ def ufl_coefficients(par, program, xy) -> uenv.EnvironmentCoefficients:
         smoothing=literal(par[law.EP_SMOOTHING] or 1.0), support=literal(par[law.EP_SUPPORT]),
         roll_radius=literal(par[law.EP_ROLL_RADIUS]), static_ratio=literal(par[law.EP_STATIC_RATIO]),
         stribeck_speed=literal(par[law.EP_STRIBECK] or 1.0), eps_v=literal(par[law.EP_EPSV]),
-        C_t=literal(par[law.EP_C_T]), C_n=literal(par[law.EP_C_N]), fields=fields)
+        C_t=literal(par[law.EP_C_T]), C_n=literal(par[law.EP_C_N]), fields=fields,
+        roll_arm=literal(par[law.EP_ROLL_ARM]) if par[law.EP_DIM] == 3 else None)
 
 
 def random_states(dim, par, program, count, seed):

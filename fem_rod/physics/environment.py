@@ -39,6 +39,8 @@ from fem_rod.physics.obstacles import obstacle_loads
 # obstacles (docs/obstacles.md): offset of their packed data in the field programs (-1: none), and the
 # number of candidate columns of the cell data (set per step by the box; 0: no obstacle term)
 EP_OBSTACLES, EP_OBSTACLE_SLOTS = 27, 28
+# the contact's roll friction (docs/environment.md §2.1): the lever arm ℓ of the belly's friction couple (0: none)
+EP_ROLL_ARM = 29
 N_ENV_PARAMS = 32     # a few free slots for terms to come
 # Per-cell data a box solver hands its rows (from column CELL_FREE on: free for terms to come).
 CELL_R_HISTORY = 0    # 3 columns: the BDF history part of the cell's position
@@ -144,6 +146,13 @@ def ground_loads(r, v, omega, tau, e, par, fields, out):
         out[3] -= radius * (nu_y * pz - nu_z * py)
         out[4] -= radius * (nu_z * px - nu_x * pz)
         out[5] -= radius * (nu_x * py - nu_y * px)
+    arm = par[EP_ROLL_ARM]
+    if arm > 0.0:   # the belly resists the section's spin about its axis: -μ_n W ℓ (ℓ ω_τ)/sqrt((ℓ ω_τ)² + ε_v²) τ
+        spin = arm * (omega[0] * tau[0] + omega[1] * tau[1] + omega[2] * tau[2])
+        couple = -scale * arm * spin / np.sqrt(spin * spin + eps_v * eps_v)
+        out[3] += couple * tau[0]
+        out[4] += couple * tau[1]
+        out[5] += couple * tau[2]
 
 
 @numba.njit(cache=True)
@@ -335,6 +344,7 @@ def environment_parameters(scene) -> tuple[np.ndarray, np.ndarray]:
         par[EP_SMOOTHING] = env.contact.smoothing
         if env.contact.at_surface:
             par[EP_ROLL_RADIUS] = scene.body.radius
+        par[EP_ROLL_ARM] = env.contact.roll_arm(scene.body.radius)
     if env.static_friction is not None:
         par[EP_STATIC_RATIO] = env.static_friction.ratio
         par[EP_STRIBECK] = env.static_friction.stribeck_speed

@@ -37,6 +37,10 @@ MIN_STRIBECK_OVER_EPS = 3.0
 PENETRATION_TOLERANCE = 1e-9
 # A gridded map must reach this far beyond the initial body (in L).
 GRID_MARGIN = 0.0
+# docs/environment.md §2.1: the default lever arm of the contact's roll friction (L). It holds the nominal
+# gait's sections against the roll that the Kelvin–Voigt bending moment drives on a curved terrain
+# (peaks α EI (Ω × ∂Ω/∂t)·τ ≈ 0.3 against μ_n N ℓ = 0.39; ℓ = 0.02 does not hold it).
+DEFAULT_ROLL_ARM = 0.05
 
 
 class StrictModel(BaseModel):
@@ -66,6 +70,16 @@ class Contact(StrictModel):
     smoothing: float = Field(1e-4, gt=0, le=1.0, description="width δ of the softplus penetration, L")
     at_surface: bool = Field(False, description="friction acts at the contact point one radius below the axis "
                                                 "(the body can roll); off: at the axis (the paper's model)")
+
+    roll_friction: Optional[float] = Field(None, ge=0, le=1.0, description="lever arm ℓ of the friction couple "
+                                           "that resists the section's spin about its axis (a belly), L (default "
+                                           "0.05, 0 with at_surface; 0: the section rolls freely)")
+
+    def roll_arm(self, radius: float) -> float:
+        """ℓ of the roll friction (docs/environment.md §2.1)."""
+        if self.roll_friction is not None:
+            return self.roll_friction
+        return 0.0 if self.at_surface else DEFAULT_ROLL_ARM
 
     @property
     def damping_value(self) -> float:

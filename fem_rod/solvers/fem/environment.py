@@ -60,7 +60,8 @@ class FemEnvironment:
             static_ratio=constant(par[law.EP_STATIC_RATIO]),
             stribeck_speed=constant(par[law.EP_STRIBECK] if par[law.EP_STRIBECK] > 0 else 1.0),
             eps_v=constant(par[law.EP_EPSV]), C_t=constant(par[law.EP_C_T]), C_n=constant(par[law.EP_C_N]),
-            fields=self.fields, obstacles=None if self.obstacles is None else self.obstacles.coefficients)
+            fields=self.fields, obstacles=None if self.obstacles is None else self.obstacles.coefficients,
+            roll_arm=constant(par[law.EP_ROLL_ARM]) if solver.dim == 3 else None)
         # node of every dof of the field spaces and of the position dofs
         n_nodes = solver.s.size
         node = lambda space: np.rint(space.tabulate_dof_coordinates()[:, 0] * (n_nodes - 1)).astype(int)  # noqa: E731
