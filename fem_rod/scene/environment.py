@@ -487,7 +487,8 @@ def environment_summary(scene) -> list[str]:
         c = env.contact
         lines.append(f"  unilateral contact: k = {c.stiffness:g}, c = {c.damping_value:g}, smoothing {c.smoothing:g} "
                      f"(sinks {gravity * math.cos(angle) / c.stiffness:.3g} at rest); friction from the actual normal "
-                     f"force; at the surface (rolling): {'yes' if c.at_surface else 'no'}")
+                     f"force; at the surface (rolling): {'yes' if c.at_surface else 'no'}; roll friction arm "
+                     f"{c.roll_arm(scene.body.radius):g}")
     elif scene.ground is not None:
         lines.append("  the ground carries the weight (normal load κ2 (1+ε) cos φ)"
                      + (f", 3D support -{scene.ground.support_damping:g} V_z" if scene.dim == 3 else ""))

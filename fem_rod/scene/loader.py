@@ -275,7 +275,7 @@ def _validate(model: type[BaseModel], data: dict, label: str, si: Optional[Scene
 def _explain_si(err: Mapping[str, Any], si: SceneSI) -> Optional[str]:
     """The error of a field of the dimensionless scene, told as the SI key, value and unit the user wrote."""
     loc = tuple(str(p) for p in err["loc"])
-    for length in (3, 2):
+    for length in ((len(loc),) if loc[:1] == ("environment",) else (3, 2)):
         mapped = si_equivalent(loc[:length], si) if len(loc) >= length else None
         if mapped is not None:
             break
@@ -292,7 +292,8 @@ def _explain_si(err: Mapping[str, Any], si: SceneSI) -> Optional[str]:
     else:
         shown = f"{user!r}{unit_text}"
     canonical = ".".join(loc)
-    low, high = _bounds(Scene, loc[:2] if loc[0] != "ends" else loc[:3])
+    low, high = _bounds(Scene, loc[:2] if loc[0] not in ("ends", "environment") else
+                        loc[:3] if loc[0] == "ends" else tuple(p for p in loc if not p.isdigit()))
     if err["type"] in ("greater_than", "greater_than_equal") and low is not None:
         message = f"must be {low[0]} {low[1] * factor:.4g}{unit_text}"
     elif err["type"] in ("less_than", "less_than_equal") and high is not None:
@@ -316,6 +317,9 @@ _MISSING = object()
 def _lookup(table: Mapping[str, Any], keys: tuple[str, ...]):
     node: Any = table
     for key in keys:
+        if isinstance(node, list) and key.isdigit() and int(key) < len(node):   # a list item (environment)
+            node = node[int(key)]
+            continue
         if not isinstance(node, Mapping) or key not in node:
             return _MISSING
         node = node[key]

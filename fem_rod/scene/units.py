@@ -23,6 +23,7 @@ from typing import Literal, Optional
 
 from pydantic import Field
 
+from fem_rod.scene.environment_units import environment_si_equivalent, environment_to_dimensionless
 from fem_rod.scene.model import (Actuation, Body, Ends, Ground, InitialState, Loads, Numerics, Run,
                                  Scales, Scene, StrictModel)
 
@@ -108,6 +109,8 @@ class SceneSI(StrictModel):
     numerics: NumericsSI = Field(default_factory=NumericsSI)
     run: Run = Field(default_factory=Run)
     scales: ScalesSI = Field(default_factory=ScalesSI)
+    environment: Optional[dict] = Field(None, description="the [environment] table in SI units "
+                                                          "(fem_rod/scene/environment_units.py)")
 
 
 def si_to_dimensionless(si: SceneSI) -> dict:
@@ -158,6 +161,8 @@ def si_to_dimensionless(si: SceneSI) -> dict:
         if gr.mu_b is not None:
             ground["kappa1_backward"] = gr.mu_b / gr.mu_n
         out["ground"] = ground
+    if si.environment is not None:
+        out["environment"] = environment_to_dimensionless(si.environment, L, m, c, g)
     if si.actuation is not None:
         a = si.actuation
         amplitude_scale = _amplitude_scale(a.mode, L, m, c)[0]
@@ -228,6 +233,8 @@ def si_equivalent(loc: tuple[str, ...], si: SceneSI) -> Optional[tuple[tuple[str
     if si.actuation is not None:
         scale, unit = _amplitude_scale(si.actuation.mode, L, m, c)
         table[("actuation", "amplitude")] = (("actuation", "amplitude"), scale, unit)
+    if loc and loc[0] == "environment":
+        return environment_si_equivalent(tuple(loc), L, m, c, g)
     if len(loc) == 3 and loc[0] == "ends":
         end_units = {"position": (L, "m"), "velocity": (c, "m/s"), "amplitude": (L, "m"),
                      "force": (m * c ** 2, "N"), "moment": (m * L * c ** 2, "N m"), "frequency": (c / L, "Hz")}
