@@ -62,7 +62,8 @@ def test_a_crawler_over_a_sine_valley_stays_on_the_ground(amplitude):
     assert gap.min() > -5.0 * SINK                 # nor pressed deep into the ground
     assert contact["normal_load_over_weight"] == pytest.approx(1.0, abs=0.01)
     if amplitude == 0.002:   # the body follows this shallow valley: all of it on the ground, at the sink
-        assert contact["lifted_fraction"] < 0.01
+        assert contact["lifted_fraction"] < 0.02   # of the whole run, with the first drop into the valley
+        assert (gap > 0.0).mean() < 0.01           # once settled: (nodes x samples) above the surface
         assert np.median(gap) == pytest.approx(-SINK, rel=0.1)
     assert traj["r"][-1, :, 0].mean() < 0.5 - 0.2   # and it crawls (towards -x)
 
@@ -81,4 +82,5 @@ def test_the_fem_crawler_over_a_sine_valley_stays_on_the_ground():
     gap, roll, contact, _ = stays_on_the_ground(valley_crawler(0.002, periods=2.0), "fem")
     assert np.abs(roll).max() < 0.02
     assert gap.max() < 1.5 * SINK
-    assert contact["lifted_fraction"] < 0.01
+    assert contact["lifted_fraction"] < 0.02
+    assert (gap > 0.0).mean() < 0.01
