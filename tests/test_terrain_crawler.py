@@ -84,3 +84,40 @@ def test_the_fem_crawler_over_a_sine_valley_stays_on_the_ground():
     assert gap.max() < 1.5 * SINK
     assert contact["lifted_fraction"] < 0.02
     assert (gap > 0.0).mean() < 0.01
+
+
+def test_animate_draws_the_terrain_relief(tmp_path):
+    """fem-rod animate: the height contours of the valley lie on the terrain (z = h), and the picture shows
+    them; --vtk writes the terrain as ground.vts with z = h."""
+    import imageio.v3 as iio
+    import pyvista as pv
+
+    from fem_rod.cli import main
+    from fem_rod.viz.animate import COLOURS, TERRAIN_CONTOURS, terrain_contours
+    from fem_rod.viz.environment import ground_surface
+
+    scene = valley_crawler(0.01)
+    par, program = law.environment_parameters(scene)
+    contours = terrain_contours(ground_surface(scene, ((-1.0, -0.5), (1.5, 0.5)), 0.02))
+    heights = evaluate_field(program, int(par[law.EP_FIELD_HEIGHT]), contours.points)[0]
+    np.testing.assert_allclose(contours.points[:, 2], heights, atol=2e-4)   # on the surface (linear in a cell)
+    assert len(np.unique(np.round(contours.points[:, 2], 6))) >= TERRAIN_CONTOURS // 2
+    flat = make_scene(["dim=3"], environment={"gravity": GRAVITY, "contact": {}})
+    assert terrain_contours(ground_surface(flat, ((-1.0, -0.5), (1.5, 0.5)), 0.02)) is None
+
+    path = tmp_path / "valley.toml"
+    path.write_text(
+        'units = "dimensionless"\ndim = 3\n[body]\nEI = 13.0\nalpha = 0.1\n[ground]\nkappa1 = 0.0\nkappa2 = 7.8\n'
+        '[actuation]\namplitude = 66.0\n[environment]\ngravity = 10.0\n[environment.contact]\n'
+        '[[environment.height.components]]\nkind = "sine"\namplitude = -0.01\nwavelength = 2.0\n'
+        '[numerics]\nN = 20\ndt = 0.02\n[run]\nperiods = 1\nmeasure_periods = 1\n')
+    assert main(["run", str(path), "--quiet", "--out", str(tmp_path), "--vtk", "--vtk-every", "25"]) == 0
+    ground = pv.read(tmp_path / "vtk" / "ground.vts")
+    expected = evaluate_field(program, int(par[law.EP_FIELD_HEIGHT]), ground.points)[0]
+    np.testing.assert_allclose(ground.points[:, 2], expected, atol=1e-12)
+    assert np.ptp(ground.points[:, 2]) > 0.015
+    assert main(["animate", str(tmp_path / "result.npz"), "--frames", "2"]) == 0
+    frames = iio.imread(tmp_path / "body.gif", index=None)
+    pixels = frames[..., :3].reshape(-1, 3).astype(int)
+    near = np.abs(pixels - np.array(COLOURS["contour"])).max(axis=1) <= 12
+    assert near.sum() > 100   # the contour lines are in the picture

@@ -56,7 +56,9 @@ VIEW_DIRECTION_3D = np.array([0.6, -1.0, 0.8])       # oblique, from the front r
 COLOURS = {"background": (255, 255, 255), "ground": (238, 232, 218), "grid": (190, 180, 160),
            "path": (150, 150, 150), "trail": (0, 0, 0), "head": (35, 35, 35), "text": (0, 0, 0),
            "ground_high": (205, 185, 140),   # the highest friction of a friction map (docs/environment.md)
-           "obstacle": (120, 130, 150)}
+           "obstacle": (120, 130, 150),
+           "contour": (150, 120, 70)}        # the terrain's height contours (docs/environment.md §2)
+TERRAIN_CONTOURS = 8     # height levels drawn over a terrain
 CMAP = "coolwarm"
 
 
@@ -172,6 +174,17 @@ def follow_view(centre: np.ndarray, body_length: float, window_size: tuple[int, 
     return TopView(np.asarray(centre)[:2], 0.85 * body_length / aspect, tuple(window_size))
 
 
+def terrain_contours(surface):
+    """The height contours (:data:`TERRAIN_CONTOURS` levels) of a ground surface of
+    :func:`fem_rod.viz.environment.ground_surface`, as lines on it; None on a flat ground."""
+    height = surface.point_data["height"]
+    if np.ptp(height) <= 1e-12 * max(1.0, float(np.abs(height).max())):
+        return None
+    levels = np.linspace(height.min(), height.max(), TERRAIN_CONTOURS + 2)[1:-1]
+    lines = surface.contour(isosurfaces=levels, scalars="height")
+    return lines if lines.n_points > 0 else None
+
+
 def draw_environment(plotter, scene: Scene, bounds: np.ndarray, step: float, z: float) -> None:
     """Draw what surrounds the body in ``scene`` over ``bounds`` ((x0, y0), (x1, y1)), at height ``z``.
 
@@ -180,7 +193,8 @@ def draw_environment(plotter, scene: Scene, bounds: np.ndarray, step: float, z: 
     carries the weight; a little lower than the grid, so that the grid shows).
     Without ground the grid alone gives the reference. A terrain or a friction map
     (docs/environment.md) replaces the plane by the ground shaded from the ground's
-    colour (lowest κ2) to ``ground_high`` (highest); obstacles belong here too.
+    colour (lowest κ2) to ``ground_high`` (highest); a terrain gets its height contours
+    (:func:`terrain_contours`) and, on uniform friction, the shading by its height; obstacles belong here too.
     """
     import pyvista as pv
 
@@ -193,10 +207,17 @@ def draw_environment(plotter, scene: Scene, bounds: np.ndarray, step: float, z: 
         kappa2 = surface.point_data["kappa2"]
         low, high = float(kappa2.min()), float(kappa2.max())
         weight = (kappa2 - low) / (high - low) if high > low else np.zeros_like(kappa2)
+        contours = terrain_contours(surface)
+        if high <= low and contours is not None:   # a terrain on uniform friction: shaded by its height
+            height = surface.point_data["height"]
+            weight = (height - height.min()) / np.ptp(height)
         colours = np.array(COLOURS["ground"]) + weight[:, None] * (np.array(COLOURS["ground_high"]) -
                                                                    np.array(COLOURS["ground"]))
         surface.point_data["colour"] = np.round(colours).astype(np.uint8)
         plotter.add_mesh(surface, scalars="colour", rgb=True, lighting=False)
+        if contours is not None:
+            plotter.add_mesh(contours.translate((0.0, 0.0, 0.01 * step), inplace=False), color=COLOURS["contour"],
+                             line_width=2, lighting=False)
     elif scene.ground is not None:
         plane = pv.Plane(center=(0.5 * (x0 + x1), 0.5 * (y0 + y1), z - 0.05 * step), direction=(0, 0, 1),
                          i_size=x1 - x0, j_size=y1 - y0)
@@ -355,7 +376,9 @@ class _GifWriter:
 
         levels = matplotlib.colormaps[CMAP](np.linspace(0.0, 1.0, 28))[:, :3]
         shades = [levels * brightness for brightness in np.linspace(0.3, 1.0, 8)]   # ambient 0.3 + diffuse
-        greys = np.repeat(np.linspace(0.0, 1.0, 24)[:, None], 3, axis=1)
+        # greys fill the rest of the 256 entries (each colour named in COLOURS takes one; 257 entries failed)
+        greys = np.repeat(np.linspace(0.0, 1.0, 256 - len(COLOURS) - levels.shape[0] * len(shades))[:, None], 3,
+                          axis=1)
         colours = np.vstack([np.array(list(COLOURS.values())) / 255, greys, *shades])
         palette = np.round(255 * colours).astype(np.uint8).ravel()
         self._palette = Image.new("P", (1, 1))
