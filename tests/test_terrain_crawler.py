@@ -86,6 +86,7 @@ def test_the_fem_crawler_over_a_sine_valley_stays_on_the_ground():
     assert (gap > 0.0).mean() < 0.01
 
 
+@pytest.mark.slow
 def test_animate_draws_the_terrain_relief(tmp_path):
     """fem-rod animate: the height contours of the valley lie on the terrain (z = h), and the picture shows
     them; --vtk writes the terrain as ground.vts with z = h."""
