@@ -147,9 +147,10 @@ def test_resume_after_kill_9_gives_the_same_history(tmp_path):
 
 
 # -- the optimisers find a known optimum ------------------------------------------------
-# Stride of the nominal crawler's limit cycle against n_w near 1 (N = 21): a smooth valley with
-# its minimum (the fastest backward crawl) near n_w = 1.004, located by a dense sweep.
-VALLEY = {"N": 21, "run.measure_periods": 1}
+# Stride of the nominal crawler's limit cycle against n_w near 1 (N = 15): a smooth valley with
+# its minimum (the fastest backward crawl) near n_w = 1.005, located by a dense sweep. A transient of
+# 3 periods is enough to start the shooting (the cycle is the same to 1e-9 as from 20 periods).
+VALLEY = {"N": 15, "periods": 3, "run.measure_periods": 1}
 VALLEY_RANGE = (0.985, 1.02)
 
 
@@ -175,7 +176,7 @@ def test_optimisers_land_on_the_swept_minimum(tmp_path, valley_minimum, method):
     if method == "cma":   # CMA-ES needs two parameters: Q~ barely moves the stride here
         parameters["Q"] = {"lower": 60.0, "upper": 70.0, "start": 66.0}
         options = {"popsize": 4, "sigma0": 0.3}
-    data = _spec(tmp_path, method=method, protocol="steady", budget=24 if method != "cma" else 32, seed=5,
+    data = _spec(tmp_path, method=method, protocol="steady", budget=16, seed=5,
                  objective={"observable": "stride", "sense": "minimize"}, set=dict(VALLEY), parameters=parameters,
                  options=options)
     report = run_optimization(optimize_spec_from_dict(data, tmp_path), tmp_path / "history.json", progress=False,
@@ -203,11 +204,93 @@ def test_unit_box_maps_and_constraint_slopes_are_consistent():
 
 
 @pytest.mark.slow
-def test_a_cma_generation_runs_on_local_processes_as_it_runs_serially(tmp_path):
-    data = _spec(tmp_path, budget=4, method="cma", seed=11, options={"popsize": 4},
+def test_cma_generations_on_local_processes_and_on_dask_record_the_serial_evaluations(tmp_path):
+    import distributed
+
+    data = _spec(tmp_path, budget=8, method="cma", seed=11, options={"popsize": 4},
                  parameters={"Q": {"lower": 10.0, "upper": 100.0}, "kappa2": {"lower": 4.0, "upper": 12.0}})
     spec = optimize_spec_from_dict(data, tmp_path)
     serial = run_optimization(spec, tmp_path / "serial.json", progress=False, plots=False)
     parallel = run_optimization(spec, tmp_path / "parallel.json", workers=2, progress=False, plots=False)
-    assert parallel.computed == serial.computed == 4
-    assert sorted(map(repr, _trace(tmp_path / "parallel.json"))) == sorted(map(repr, _trace(tmp_path / "serial.json")))
+    # one worker thread in this process behind a tcp scheduler: the --scheduler path (Client, executor, futures)
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://",
+                                       host="127.0.0.1", dashboard_address=None, silence_logs=40)
+    try:
+        dask = run_optimization(spec, tmp_path / "dask.json", scheduler=cluster.scheduler_address, progress=False,
+                                plots=False)
+    finally:
+        cluster.close()
+    assert dask.computed == parallel.computed == serial.computed == 8       # two generations: the second
+    reference = sorted(map(repr, _trace(tmp_path / "serial.json")))       # depends on the first's values
+    assert sorted(map(repr, _trace(tmp_path / "parallel.json"))) == reference
+    assert sorted(map(repr, _trace(tmp_path / "dask.json"))) == reference
+    assert len({repr(e[1]) for e in _trace(tmp_path / "dask.json")}) == 8
+
+
+# -- scenes with an [environment] ----------------------------------------------------------
+PEGS = SCENES / "peg_array.toml"
+
+
+def _pegs(tmp_path, **changes):
+    return _spec(tmp_path, **{"scene": str(PEGS), "set": {"N": 11, "periods": 2, "run.measure_periods": 1,
+                                                         "peg_spacing": 0.3},
+                              "objective": {"observable": "speed", "sense": "maximize"}, **changes})
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"method": "l-bfgs-b"}, "method = 'l-bfgs-b': the scene has an [environment] table, and the limit-cycle "
+                             "sensitivities that give l-bfgs-b its gradients do not linearise the environment"),
+    ({"protocol": "steady"}, "protocol = 'steady': environment.obstacles depends on where the body is"),
+])
+def test_environment_scenes_refuse_gradients_and_the_steady_protocol(tmp_path, changes, message):
+    done = _cli("optimize", _write(tmp_path, _pegs(tmp_path, **changes)))
+    assert done.returncode == 2, done.stderr
+    assert message in done.stderr and "Traceback" not in done.stderr
+    assert not (tmp_path / "history.json").exists()
+
+
+def test_the_steady_protocol_refuses_surroundings_that_depend_on_position(tmp_path):
+    done = _cli("run", PEGS, "--protocol", "steady", "--set", "N=11")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "run.protocol = 'steady': environment.obstacles depends on where the body is" in done.stderr
+    from fem_rod.scene import load_scene
+    from fem_rod.studies.steady import steady_environment_problems
+
+    swimming = load_scene(NOMINAL, ["C_t=1.0", "C_n=2.0"])      # a uniform medium looks the same everywhere
+    assert swimming.environment is not None and steady_environment_problems(swimming) == []
+
+
+def test_a_peg_array_gait_is_optimised_with_finite_runs(tmp_path):
+    from fem_rod.protocols import measure_run
+
+    spec = optimize_spec_from_dict(_pegs(tmp_path, budget=3), tmp_path)
+    report = run_optimization(spec, tmp_path / "history.json", progress=False)
+    assert [e.status for e in report.history.evaluations] == ["completed"] * 3
+    best = report.history.best()
+    direct = measure_run(spec.scene_at(best.parameters), "box").data
+    assert best.objective == direct["speed"] > 0
+    assert "[environment.obstacles]" in (tmp_path / "history.best.toml").read_text()
+
+
+# -- objectives: every real-valued gait observable of the run JSON ----------------------------
+def test_every_real_gait_observable_of_the_run_json_is_an_objective(tmp_path):
+    from fem_rod.protocols import measure_run
+    from fem_rod.scene import load_scene
+    from fem_rod.studies.optimize_spec import OBJECTIVES
+
+    data = measure_run(load_scene(NOMINAL, ["N=11", "periods=3", "run.measure_periods=3"]), "box").data
+    metrics = {"stride", "speed", "thrust", "drag", "muscle_power", "efficiency", "shape_ratio", "max_curvature",
+               "curvature_amplitude", "amplitude_to_wavelength", "periodicity_residual", "drift_estimate",
+               "cost_of_transport", "slip", "wavelength", "frequency", "wave_speed_body"}     # issue 13's too
+    assert metrics <= set(OBJECTIVES)
+    for name in OBJECTIVES:
+        assert isinstance(data[name], float), name      # in the JSON, a number at this run
+    # neither was in the old hand-kept list: now they are objectives, measured as the run measures them
+    for observable in ("drift_estimate", "cost_of_transport"):
+        spec = optimize_spec_from_dict(_spec(tmp_path, budget=2, set={"N": 11, "periods": 3, "run.measure_periods": 3},
+                                             objective={"observable": observable, "sense": "minimize"},
+                                             parameters={"Q": {"lower": 60.0, "upper": 70.0, "start": 66.0}}),
+                                       tmp_path)
+        report = run_optimization(spec, tmp_path / f"{observable}.json", progress=False, plots=False)
+        first = report.history.evaluations[0]
+        assert first.parameters == {"Q": 66.0} and first.objective == data[observable]

@@ -287,7 +287,8 @@ def _validate(model: type[BaseModel], data: dict, label: str, si: Optional[Scene
 def _explain_si(err: Mapping[str, Any], si: SceneSI) -> Optional[str]:
     """The error of a field of the dimensionless scene, told as the SI key, value and unit the user wrote."""
     loc = tuple(str(p) for p in err["loc"])
-    for length in (4, 3, 2):   # 4: a field of an [[actuation.components]] entry
+    # an [environment] field: its whole path; 4: a field of an [[actuation.components]] entry
+    for length in ((len(loc),) if loc[:1] == ("environment",) else (4, 3, 2)):
         mapped = si_equivalent(loc[:length], si) if len(loc) >= length else None
         if mapped is not None:
             break
@@ -329,6 +330,8 @@ def _field_path(loc: tuple[str, ...]) -> tuple[str, ...]:
     """The path of a field's model: ends and actuation sub-tables are three deep (list indices dropped)."""
     if loc[0] == "ends":
         return loc[:3]
+    if loc[0] == "environment":   # its whole path, list indices dropped
+        return tuple(part for part in loc if not part.isdigit())
     if loc[0] == "actuation" and len(loc) > 2 and loc[1] in ("components", "controller"):
         return tuple(part for part in loc if not part.isdigit())[:3]
     return loc[:2]
@@ -337,7 +340,7 @@ def _field_path(loc: tuple[str, ...]) -> tuple[str, ...]:
 def _lookup(table: Mapping[str, Any], keys: tuple[str, ...]):
     node: Any = table
     for key in keys:
-        if isinstance(node, list) and key.isdigit() and int(key) < len(node):   # [[actuation.components]]
+        if isinstance(node, list) and key.isdigit() and int(key) < len(node):   # a list item (components, environment)
             node = node[int(key)]
             continue
         if not isinstance(node, Mapping) or key not in node:

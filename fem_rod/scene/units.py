@@ -23,6 +23,7 @@ from typing import Literal, Optional
 
 from pydantic import Field, model_validator
 
+from fem_rod.scene.environment_units import environment_si_equivalent, environment_to_dimensionless
 from fem_rod.scene.model import (Actuation, Body, Ends, Ground, InitialState, Loads, Numerics, Run,
                                  Scales, Scene, StrictModel)
 from fem_rod.scene.actuation_units import (ComponentSI, ControllerSI, actuation_si_equivalent, actuation_speed,
@@ -129,6 +130,8 @@ class SceneSI(StrictModel):
     numerics: NumericsSI = Field(default_factory=NumericsSI)
     run: Run = Field(default_factory=Run)
     scales: ScalesSI = Field(default_factory=ScalesSI)
+    environment: Optional[dict] = Field(None, description="the [environment] table in SI units "
+                                                          "(fem_rod/scene/environment_units.py)")
 
 
 def si_to_dimensionless(si: SceneSI) -> dict:
@@ -179,6 +182,8 @@ def si_to_dimensionless(si: SceneSI) -> dict:
         if gr.mu_b is not None:
             ground["kappa1_backward"] = gr.mu_b / gr.mu_n
         out["ground"] = ground
+    if si.environment is not None:
+        out["environment"] = environment_to_dimensionless(si.environment, L, m, c, g)
     if si.actuation is not None and (si.actuation.components is not None or si.actuation.controller is not None):
         out["actuation"] = composed_actuation_to_dimensionless(si.actuation, L, m, c)
     elif si.actuation is not None:
@@ -251,6 +256,8 @@ def si_equivalent(loc: tuple[str, ...], si: SceneSI) -> Optional[tuple[tuple[str
     if si.actuation is not None and si.actuation.amplitude is not None:
         scale, unit = _amplitude_scale(si.actuation.mode, L, m, c)
         table[("actuation", "amplitude")] = (("actuation", "amplitude"), scale, unit)
+    if loc and loc[0] == "environment":
+        return environment_si_equivalent(tuple(loc), L, m, c, g)
     composed = actuation_si_equivalent(tuple(loc), si.actuation, L, m, c)
     if composed is not None:
         return composed
