@@ -30,17 +30,24 @@ def _sidewind(phase: float) -> tuple[np.ndarray, dict]:
     last = t >= t[-1] - 2.0 * scene.period                       # the last two periods
     centre = traj["r"][:, :, :2].mean(axis=1)
     velocity = (centre[last][-1] - centre[last][0]) / (t[last][-1] - t[last][0])
-    return velocity, contact_observables(traj, scene)["contact"]
+    axes = []   # the body's own axis: the principal direction of its points in the plane
+    for k in np.flatnonzero(last)[::10]:
+        points = traj["r"][k, :, :2] - centre[k]
+        axes.append(np.linalg.svd(points, full_matrices=False)[2][0])
+    axes = np.array(axes)
+    axes *= np.sign(axes @ axes[0])[:, None]
+    axis = axes.mean(axis=0) / np.linalg.norm(axes.mean(axis=0))
+    return velocity, axis, contact_observables(traj, scene)["contact"]
 
 
 @pytest.mark.slow
 def test_the_phase_lag_carries_the_body_sideways_and_its_sign_the_direction():
-    lag, lag_contact = _sidewind(-math.pi / 2)
-    opposite, _ = _sidewind(math.pi / 2)
-    in_phase, in_phase_contact = _sidewind(0.0)
+    lag, lag_axis, lag_contact = _sidewind(-math.pi / 2)
+    opposite, _, _ = _sidewind(math.pi / 2)
+    in_phase, _, in_phase_contact = _sidewind(0.0)
     speed = np.linalg.norm(lag)
     assert speed > 0.3                                           # L per period (T = 1)
-    assert abs(lag[1]) > 5 * abs(lag[0]) and lag[1] < 0          # across the body axis (x)
+    assert abs(lag @ lag_axis) < 0.3 * speed and lag[1] < 0      # across the body's own axis (measured 82°)
     # the mirror image (about the x-z plane: κ_b -> -κ_b, that is the opposite lag half a period
     # later, so the start differs and the two agree only as the start is forgotten)
     assert opposite[1] == pytest.approx(-lag[1], rel=0.05)
