@@ -22,6 +22,7 @@ import numpy as np
 from fem_rod.physics import environment as law
 from fem_rod.physics.friction import friction_and_slopes
 from fem_rod.physics.material import strain_from_tension, strain_slope
+from fem_rod.physics.rotations import C_matrix
 
 COMPLEX_STEP = 1e-30
 
@@ -124,16 +125,7 @@ def spatial_cell_loads(z, e, c0, env_par, fields, cell, out):
     ``z = [ū (13), ω̄ (3)]``: local components; the frame is ``C(β̄)/|β̄|²`` (a rotation)."""
     b0, b1, b2, b3 = z[6], z[7], z[8], z[9]
     norm2 = b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3
-    C = np.empty((3, 3), z.dtype)
-    C[0, 0] = b0 * b0 + b1 * b1 - b2 * b2 - b3 * b3
-    C[0, 1] = 2.0 * (b1 * b2 + b0 * b3)
-    C[0, 2] = 2.0 * (b1 * b3 - b0 * b2)
-    C[1, 0] = 2.0 * (b1 * b2 - b0 * b3)
-    C[1, 1] = b0 * b0 - b1 * b1 + b2 * b2 - b3 * b3
-    C[1, 2] = 2.0 * (b2 * b3 + b0 * b1)
-    C[2, 0] = 2.0 * (b1 * b3 + b0 * b2)
-    C[2, 1] = 2.0 * (b2 * b3 - b0 * b1)
-    C[2, 2] = b0 * b0 - b1 * b1 - b2 * b2 + b3 * b3
+    C = C_matrix(z[6:10])   # the paper's eq. (2), scaled back to a rotation below
     for i in range(3):
         for j in range(3):
             C[i, j] = C[i, j] / norm2
