@@ -688,9 +688,12 @@ def test_a_closed_stdout_is_not_a_traceback():
 
 # --- 9. scale of validation ---------------------------------------------------------------------------------
 
-MEASURE = ("import resource, sys, time\nfrom fem_rod.cli import main\nstart = time.perf_counter()\n"
-           "code = main(sys.argv[1:])\nprint(code, time.perf_counter() - start, "
-           "resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n")
+# Peak memory of this process alone: VmHWM of its own address space. (ru_maxrss would keep the peak of
+# the forking parent across exec: a pytest worker holding the FEM forms made it read 1.06 GB.)
+MEASURE = ("import sys, time\nfrom fem_rod.cli import main\nstart = time.perf_counter()\n"
+           "code = main(sys.argv[1:])\n"
+           "peak = next(line.split()[1] for line in open('/proc/self/status') if line.startswith('VmHWM:'))\n"
+           "print(code, time.perf_counter() - start, peak)\n")
 
 
 def test_dry_run_of_a_million_point_spec_answers_in_seconds_in_bounded_memory(tmp_path):
