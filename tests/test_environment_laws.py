@@ -107,7 +107,8 @@ def random_states(dim, par, program, count, seed):
     return r, v, omega, tau, stretch
 
 
-@pytest.mark.parametrize("name", list(ENVIRONMENTS))
+@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.slow) if "(3D)" in name else name
+                                  for name in ENVIRONMENTS])   # a 3D case evaluates the 3D UFL law: 4-18 s
 def test_ufl_and_numba_laws_agree_pointwise(name):
     dim, environment = ENVIRONMENTS[name]
     scene = scene_of(dim, environment)

@@ -105,6 +105,7 @@ def test_history_resume_without_recomputing_and_outputs(tmp_path):
     assert (tmp_path / "history.convergence.png").stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_failed_evaluations_are_recorded_not_fatal(tmp_path):
     # Newton gets 5 iterations and no halving: Q~ = 1 converges, Q~ >= 30 does not.
     fixed = dict(TINY, **{"numerics.newton_max_iter": 5, "numerics.max_halvings": 0})

@@ -446,6 +446,7 @@ def _alive(pid: int) -> bool:
         return False
 
 
+@pytest.mark.slow
 def test_kill_9_of_a_parallel_sweep_leaves_no_worker_or_resource_tracker(tmp_path):
     pytest.importorskip("xarray")
     spec = _tiny_spec(tmp_path, axes='[axes.alpha]\nvalues = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]\n').read_text()

@@ -153,6 +153,7 @@ def _cli(*args):
     return subprocess.run([sys.executable, "-m", "fem_rod", *args], capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_run_prints_sensitivities_in_its_json():
     done = _cli("run", str(NOMINAL), "--protocol", "steady", "--sensitivities", "alpha,Q", "--json",
                 *[f"--set={s}" for s in COARSE])
