@@ -49,3 +49,39 @@ def box_jacobians(assemble, y, args, par, bands, h=1e-6):
 @pytest.fixture
 def nominal_path() -> Path:
     return SCENES / "nominal.toml"
+
+
+def kill_run_after_first_checkpoint(args: list[str], checkpoint: Path) -> None:
+    """Start ``fem-rod`` with ``args`` in its own session, and kill -9 it half a second after it wrote
+    ``checkpoint`` (the run must still be going then)."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    process = subprocess.Popen(args, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.time() + 120
+    while not checkpoint.exists() and time.time() < deadline and process.poll() is None:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    assert process.poll() is None, "the run ended before it could be killed"
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+
+
+def assert_resume_equals_uninterrupted(args: list[str], tmp_path: Path) -> None:
+    """Rerun ``args`` (whose last item is the killed run's --out folder) to resume it, run the same into
+    ``tmp_path/whole`` without interruption, and assert that the two results are identical."""
+    import subprocess
+
+    from fem_rod.io.results import read_result
+
+    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    uninterrupted = subprocess.run(args[:-1] + [str(tmp_path / "whole")], capture_output=True, text=True, timeout=300)
+    assert uninterrupted.returncode == 0
+    _, resumed, _ = read_result(Path(args[-1]) / "result.npz")
+    _, whole, _ = read_result(tmp_path / "whole" / "result.npz")
+    assert np.array_equal(resumed.t, whole.t)
+    for name in whole.fields:
+        assert np.array_equal(resumed[name], whole[name]), name

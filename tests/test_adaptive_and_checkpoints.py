@@ -1,20 +1,15 @@
 """Adaptive time steps (policy in fem_rod.simulation) and checkpoints that survive kill -9."""
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
 
-from fem_rod.io.results import read_result
 from fem_rod.observables import measure_gait
 from fem_rod.scene import load_scene
 from fem_rod.simulation import simulate
-from tests.conftest import SCENES, SOLVERS
+from tests.conftest import SCENES, SOLVERS, assert_resume_equals_uninterrupted, kill_run_after_first_checkpoint
 
 NOMINAL = SCENES / "nominal.toml"
 
@@ -60,28 +55,13 @@ def test_adaptive_step_below_minimum_fails_clearly():
 def test_killed_run_resumes_from_its_checkpoint(tmp_path):
     args = [sys.executable, "-m", "fem_rod", "run", str(NOMINAL), "--quiet", "--periods", "60",
             "--checkpoint-every", "0.2", "--out", str(tmp_path / "killed")]
-    process = subprocess.Popen(args, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     checkpoint = tmp_path / "killed" / "checkpoint.npz"
-    deadline = time.time() + 120
-    while not checkpoint.exists() and time.time() < deadline and process.poll() is None:
-        time.sleep(0.05)
-    time.sleep(0.5)
-    assert process.poll() is None, "the run ended before it could be killed"
-    os.killpg(process.pid, signal.SIGKILL)
-    process.wait()
+    kill_run_after_first_checkpoint(args, checkpoint)
     assert checkpoint.exists() and not (tmp_path / "killed" / "result.npz").exists()
     with np.load(checkpoint) as archive:
         assert 0 < archive["traj/t"][-1] < 60
-    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr
-    assert not checkpoint.exists()
-    uninterrupted = subprocess.run(args[:-1] + [str(tmp_path / "whole")], capture_output=True, text=True, timeout=300)
-    assert uninterrupted.returncode == 0
-    _, resumed, _ = read_result(tmp_path / "killed" / "result.npz")
-    _, whole, _ = read_result(tmp_path / "whole" / "result.npz")
-    assert np.array_equal(resumed.t, whole.t)
-    for name in whole.fields:                                  # the box state is restored exactly
-        assert np.array_equal(resumed[name], whole[name]), name
+    assert_resume_equals_uninterrupted(args, tmp_path)   # the box state is restored exactly
+    assert not checkpoint.exists()                       # removed once the run ended
 
 
 def test_checkpoint_of_another_scene_is_ignored(tmp_path, capsys):

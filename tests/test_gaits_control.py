@@ -6,20 +6,15 @@ exactly, in process and after kill -9 (box, bit-identical); bad settings are ref
 """
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
 
-from fem_rod.io.results import read_result
 from fem_rod.protocols import measure_run
 from fem_rod.scene.loader import SceneError, load_scene
 from fem_rod.solvers import make_solver
-from tests.conftest import SCENES, SOLVERS, make_scene
+from tests.conftest import SCENES, SOLVERS, assert_resume_equals_uninterrupted, kill_run_after_first_checkpoint, make_scene
 
 CRAWLER = SCENES / "proprioceptive_crawler.toml"
 
@@ -69,27 +64,12 @@ def test_the_controller_state_is_restored_exactly_in_process():
 def test_the_controller_state_survives_kill_9_bit_identical(tmp_path):
     args = [sys.executable, "-m", "fem_rod", "run", str(CRAWLER), "--quiet", "--periods", "40",
             "--checkpoint-every", "0.2", "--out", str(tmp_path / "killed")]
-    process = subprocess.Popen(args, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     checkpoint = tmp_path / "killed" / "checkpoint.npz"
-    deadline = time.time() + 120
-    while not checkpoint.exists() and time.time() < deadline and process.poll() is None:
-        time.sleep(0.05)
-    time.sleep(0.5)
-    assert process.poll() is None, "the run ended before it could be killed"
-    os.killpg(process.pid, signal.SIGKILL)
-    process.wait()
+    kill_run_after_first_checkpoint(args, checkpoint)
     with np.load(checkpoint) as archive:
         assert 0 < archive["traj/t"][-1] < 40
         assert "solver/hooks/controller/switch" in archive.files
-    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr
-    uninterrupted = subprocess.run(args[:-1] + [str(tmp_path / "whole")], capture_output=True, text=True, timeout=300)
-    assert uninterrupted.returncode == 0
-    _, resumed, _ = read_result(tmp_path / "killed" / "result.npz")
-    _, whole, _ = read_result(tmp_path / "whole" / "result.npz")
-    assert np.array_equal(resumed.t, whole.t)
-    for name in whole.fields:
-        assert np.array_equal(resumed[name], whole[name]), name
+    assert_resume_equals_uninterrupted(args, tmp_path)   # the box state is restored exactly
 
 
 def test_bad_controller_settings_are_refused():
