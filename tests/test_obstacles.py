@@ -214,6 +214,73 @@ def test_complex_step_slopes_match_finite_differences():
     assert checked > 20
 
 
+def test_analytic_slopes_match_the_complex_step_to_round_off():
+    """obstacle_force_slopes (the box rows' slopes) against force_and_slopes (complex step): one obstacle and the
+    sum over a peg and a wall, on both sides of contact."""
+    from fem_rod.physics.obstacles import obstacle_force_slopes, packed_data
+
+    obstacle_set = expand(_scene_set())
+    records = obstacle_set.records
+    law = _law()
+    data = packed_data(law, records)
+    r, V, obstacles = _random_pairs(obstacle_set, count=200, seed=7)
+    reference = np.zeros(3), np.zeros((3, 3)), np.zeros((3, 3))
+    analytic = np.zeros(3), np.zeros((3, 3)), np.zeros((3, 3))
+    checked = 0
+    for i in range(len(r)):
+        for candidates in ([obstacles[i]], [0, 1]):
+            force_and_slopes(r[i], V[i], records, np.array(candidates, dtype=np.int64), law, *reference)
+            cell = np.array([7.0] + [float(j) for j in candidates] + [-1.0])
+            obstacle_force_slopes(r[i], V[i], data, cell, 1, len(candidates) + 1, *analytic)
+            np.testing.assert_allclose(analytic[0], reference[0], rtol=1e-14, atol=1e-300)
+            for mine, exact in zip(analytic[1:], reference[1:]):
+                np.testing.assert_allclose(mine, exact, rtol=0, atol=1e-12 * (np.abs(exact).max() + 1e-300))
+            checked += bool(np.any(reference[1]))
+    assert checked > 150
+
+
+def test_planar_rows_take_the_obstacles_slopes_by_the_chain_rule():
+    """planar_cell_slopes (analytic obstacle slopes through r = (V - h_r)/c0, the frame and the stretch) against the
+    complex step of planar_cell_loads in each input, a cell pressed on a peg (with the wall in its list)."""
+    from fem_rod.physics import environment as env_law
+    from fem_rod.physics.obstacles import packed_data
+    from fem_rod.solvers.box.environment import PLANAR_INPUTS, planar_cell_loads, planar_cell_slopes
+
+    obstacle_set = expand(_scene_set())
+    law = _law()
+    fields = packed_data(law, obstacle_set.records)
+    par = np.zeros(env_law.N_ENV_PARAMS)
+    par[env_law.EP_ON] = par[env_law.EP_STATIC_RATIO] = par[env_law.EP_SLOPE_COS] = 1.0
+    for slot in (env_law.EP_FIELD_HEIGHT, env_law.EP_FIELD_KAPPA2, env_law.EP_FIELD_KF, env_law.EP_FIELD_KB):
+        par[slot] = -1.0
+    par[env_law.EP_OBSTACLES], par[env_law.EP_OBSTACLE_SLOTS] = 0.0, 2.0
+    compliance, alpha_axial, c0, strain_history = 1e-3, 0.1, 75.0, 0.02
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        u = np.array([rng.normal(), rng.normal(), 0.3 * rng.normal(), 0.3 * rng.normal(), rng.uniform(-3, 3),
+                      rng.normal()])
+        cos_t, sin_t = math.cos(u[4]), math.sin(u[4])
+        v = np.array([u[2] * cos_t - u[3] * sin_t, u[2] * sin_t + u[3] * cos_t, 0.0])
+        angle = rng.uniform(0, 2 * np.pi)
+        rho = 0.05 + ROD_RADIUS + rng.uniform(-2, 3) * law[2]
+        target = np.array([0.5 + rho * math.cos(angle), 0.1 + rho * math.sin(angle), 0.0])
+        cell = np.concatenate([v - c0 * target, [0.0, 1.0]])
+        out, slopes = np.zeros(3), np.zeros((3, 6))
+        planar_cell_slopes(u, strain_history, 0.0, compliance, alpha_axial, c0, par, fields, cell, out, slopes,
+                           np.zeros((4, 3)), np.zeros(6))
+        assert np.abs(out).max() > 1e-3   # in contact
+        for j in PLANAR_INPUTS:
+            u_c = u.astype(np.complex128)
+            u_c[j] += 1e-30j
+            out_c = np.zeros(3, np.complex128)
+            planar_cell_loads(u_c, strain_history, 0.0, compliance, alpha_axial, c0, par, fields,
+                              cell.astype(np.complex128), out_c, np.zeros((4, 3), np.complex128),
+                              np.zeros(6, np.complex128))
+            np.testing.assert_allclose(slopes[:, j], out_c.imag / 1e-30, rtol=0,
+                                       atol=1e-12 * np.abs(out_c.imag / 1e-30).max() + 1e-300)
+        assert np.all(slopes[:, [1, 5]] == 0.0)
+
+
 def test_softplus_integral_is_the_antiderivative():
     x = np.linspace(-30.0, 60.0, 9001)
     from scipy.integrate import cumulative_trapezoid

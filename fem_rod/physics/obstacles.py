@@ -128,6 +128,107 @@ def force_and_slopes(r, v, records, candidates, law, force, d_force_dr, d_force_
 
 
 @numba.njit(cache=True)
+def clearly_out_of_range(rx, ry, rz, data, start, law):
+    """True when the obstacle record at ``data[start:]`` is beyond the contact range of the axis point by
+    more than round-off (its force is exactly zero): a cheap real test before the law (complex-step safe:
+    the real parts decide, as in :func:`contact_force`)."""
+    reach = law[L_RADIUS] + X_CUT * law[L_SMOOTHING]
+    if data[start + R_KIND] == PEG:
+        dx = rx.real - data[start + R_X]
+        dy = ry.real - data[start + R_Y]
+        bound = data[start + R_RADIUS] + reach
+        return dx * dx + dy * dy > bound * bound * (1.0 + 1e-9)
+    distance = data[start + R_NX] * (rx.real - data[start + R_X]) + data[start + R_NY] * (ry.real - data[start + R_Y]) \
+        + data[start + R_NZ] * (rz.real - data[start + R_Z])
+    return distance > reach * (1.0 + 1e-9)
+
+
+@numba.njit(cache=True)
+def pressure_and_slopes(elastic, damping_term):
+    """(N, ∂N/∂E, ∂N/∂D): the normal pressure of :func:`contact_force` from its elastic part ``E = k δ φ``
+    and dashpot part ``D = c_o σ (ν·V)`` (real), the one place the slopes' chain rule reads the pressure law."""
+    return elastic - damping_term, 1.0, -1.0
+
+
+@numba.njit(cache=True)
+def contact_force_slopes(r, v, record, law, force, d_force_dr, d_force_dv):
+    """Add F_o of one obstacle (:func:`contact_force`) to ``force`` (3) and its analytic slopes ∂F/∂r, ∂F/∂v
+    to ``d_force_dr``, ``d_force_dv`` (3×3) at one point (real r, v; nothing beyond the contact range).
+
+    With ``x = -g/δ``, ``∂g/∂r = ν``, ``J = ∂ν/∂r`` (``(I - ν νᵀ)/ρ`` in the plane for a peg, 0 for a wall):
+    ``∂E/∂r = -k σ ν``, ``∂(ν·V)/∂r = J V``, ``∂D/∂r = c_o (-σ'/δ (ν·V) ν + σ J V)``, ``∂D/∂V = c_o σ ν``,
+    ``p = N(E, D)`` (:func:`pressure_and_slopes`), the slip ``w = V - (ν·V) ν``, ``f = -μ E w/s``,
+    ``s = sqrt(|w|² + ε_o²)``; ``F = p ν + f``. Checked against the complex step in tests/test_obstacles.py."""
+    rod_radius = law[L_RADIUS]
+    gap, nx, ny, nz = gap_and_normal(r[0], r[1], r[2], record, rod_radius)
+    delta = law[L_SMOOTHING]
+    x = -gap / delta
+    if x <= -X_CUT:
+        return
+    inverse_rho = 0.0
+    if record[R_KIND] == PEG:
+        inverse_rho = 1.0 / np.sqrt((r[0] - record[R_X]) ** 2 + (r[1] - record[R_Y]) ** 2)
+    nu = (nx, ny, nz)
+    phi, sigma = softplus_and_logistic(x)
+    sigma_slope = sigma * (1.0 - sigma)
+    stiffness, damping, mu = law[L_STIFFNESS], law[L_DAMPING], record[R_FRICTION]
+    elastic = stiffness * delta * phi
+    approach = nx * v[0] + ny * v[1] + nz * v[2]
+    pressure, dp_de, dp_dd = pressure_and_slopes(elastic, damping * approach * sigma)
+    # J V (J is symmetric, zero outside the plane's 2×2 block for a peg)
+    jv0 = inverse_rho * (v[0] - nx * (nx * v[0] + ny * v[1]))
+    jv1 = inverse_rho * (v[1] - ny * (nx * v[0] + ny * v[1]))
+    jv = (jv0, jv1, 0.0)
+    w = (v[0] - approach * nx, v[1] - approach * ny, v[2] - approach * nz)
+    slip = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + law[L_EPS] * law[L_EPS])
+    drag = mu * elastic / slip
+    for i in range(3):
+        force[i] += pressure * nu[i] - drag * w[i]
+    for j in range(3):
+        de_dr = -stiffness * sigma * nu[j]
+        dd_dr = damping * (-sigma_slope / delta * approach * nu[j] + sigma * jv[j])
+        dp_dr = dp_de * de_dr + dp_dd * dd_dr
+        dp_dv = dp_dd * damping * sigma * nu[j]
+        # ∂w_i/∂r_j = -(ν_i (J V)_j + (ν·V) J_ij), ∂w_i/∂V_j = δ_ij - ν_i ν_j, and the slip's slopes
+        ds_dr = 0.0
+        ds_dv = 0.0
+        for i in range(3):
+            j_ij = inverse_rho * ((1.0 if i == j else 0.0) - nu[i] * nu[j]) if i < 2 and j < 2 else 0.0
+            ds_dr -= w[i] * (nu[i] * jv[j] + approach * j_ij)
+            ds_dv += w[i] * ((1.0 if i == j else 0.0) - nu[i] * nu[j])
+        ds_dr /= slip
+        ds_dv /= slip
+        for i in range(3):
+            j_ij = inverse_rho * ((1.0 if i == j else 0.0) - nu[i] * nu[j]) if i < 2 and j < 2 else 0.0
+            dw_dr = -(nu[i] * jv[j] + approach * j_ij)
+            dw_dv = (1.0 if i == j else 0.0) - nu[i] * nu[j]
+            d_force_dr[i, j] += dp_dr * nu[i] + pressure * j_ij \
+                - mu * (de_dr * w[i] + elastic * dw_dr - elastic * w[i] * ds_dr / slip) / slip
+            d_force_dv[i, j] += dp_dv * nu[i] - mu * elastic * (dw_dv - w[i] * ds_dv / slip) / slip
+
+
+@numba.njit(cache=True)
+def obstacle_force_slopes(r, v, data, cell, first_column, n_slots, force, d_force_dr, d_force_dv):
+    """Σ_j F_o,j per stretched length into ``force`` (3) and its slopes into ``d_force_dr``, ``d_force_dv``
+    (3×3, overwritten) at one point: the candidates of :func:`obstacle_loads`, analytic slopes
+    (:func:`contact_force_slopes`); real r, v."""
+    for i in range(3):
+        force[i] = 0.0
+        for j in range(3):
+            d_force_dr[i, j] = 0.0
+            d_force_dv[i, j] = 0.0
+    law = data[:N_LAW]
+    for slot in range(n_slots):
+        j = int(cell[first_column + slot])
+        if j < 0:
+            break
+        start = N_LAW + j * N_RECORD
+        if clearly_out_of_range(r[0], r[1], r[2], data, start, law):
+            continue
+        contact_force_slopes(r, v, data[start:start + N_RECORD], law, force, d_force_dr, d_force_dv)
+
+
+@numba.njit(cache=True)
 def obstacle_loads(r, v, e, data, cell, first_column, n_slots, out):
     """Add ``e Σ_j F_o,j`` (force per unstretched length) to ``out[0:3]`` at one point (complex-step safe).
 
@@ -139,6 +240,8 @@ def obstacle_loads(r, v, e, data, cell, first_column, n_slots, out):
         if j < 0:
             break
         start = N_LAW + j * N_RECORD
+        if clearly_out_of_range(r[0], r[1], r[2], data, start, law):
+            continue
         fx, fy, fz = contact_force(r[0], r[1], r[2], v[0], v[1], v[2], data[start:start + N_RECORD], law)
         out[0] += e * fx
         out[1] += e * fy

@@ -20,6 +20,7 @@ import numba
 import numpy as np
 
 from fem_rod.physics import environment as law
+from fem_rod.physics.obstacles import obstacle_force_slopes
 from fem_rod.physics.friction import friction_and_slopes
 from fem_rod.physics.material import strain_from_tension, strain_slope
 from fem_rod.physics.rotations import C_matrix
@@ -57,11 +58,52 @@ def planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial,
 
 @numba.njit(cache=True)
 def planar_is_uniform(env_par):
-    """No field, no static factor, no obstacle: the planar law is the paper's friction (times e cos φ),
-    a constant in-plane gravity and the linear drag, whose slopes :func:`planar_uniform_slopes` writes."""
+    """No field, no static factor: the planar law without its obstacles is the paper's friction (times
+    e cos φ), a constant in-plane gravity and the linear drag, whose slopes :func:`planar_uniform_slopes`
+    writes (the obstacles' are analytic always: :func:`planar_obstacle_slopes`)."""
     return (env_par[law.EP_FIELD_KAPPA2] < 0.0 and env_par[law.EP_FIELD_KF] < 0.0 and env_par[law.EP_FIELD_KB] < 0.0
-            and env_par[law.EP_STATIC_RATIO] == 1.0 and env_par[law.EP_OBSTACLE_SLOTS] == 0.0
-            and env_par[law.EP_CONTACT] == 0.0)
+            and env_par[law.EP_STATIC_RATIO] == 1.0 and env_par[law.EP_CONTACT] == 0.0)
+
+
+@numba.njit(cache=True)
+def planar_obstacle_slopes(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, slopes, work):
+    """Add the obstacles' part of ∂(f·τ, f·n, q·k)/∂u to ``slopes`` (3, 6), analytic (docs/obstacles.md §6).
+
+    Their load is ``e G(r, V)`` in the cell's mean frame, ``G = Σ_j F_o,j``
+    (:func:`fem_rod.physics.obstacles.obstacle_force_slopes`), with ``V = V_τ τ + V_n n`` and the
+    BDF position ``r = (V - h̄_r)/c0``: ``dG = (∂G/∂r / c0 + ∂G/∂V) dV``, ``∂V/∂V_τ = τ``, ``∂V/∂V_n = n``,
+    ``∂V/∂θ = k × V``, ``∂τ/∂θ = n``, ``∂n/∂θ = -τ``, ``∂e/∂T_τ`` the strain's slope. ``work``: real
+    scratch (4, 3)."""
+    e = 1.0 + strain_from_tension(u[0], strain_history, compliance, alpha_axial, c0)
+    de = strain_slope(compliance, alpha_axial, c0)
+    cos_t, sin_t = np.cos(u[4]), np.sin(u[4])
+    vx = u[2] * cos_t - u[3] * sin_t
+    vy = u[2] * sin_t + u[3] * cos_t
+    force, v, r = work[0], work[1], work[2]
+    v[0], v[1], v[2] = vx, vy, 0.0
+    for i in range(3):
+        r[i] = (v[i] - cell[law.CELL_R_HISTORY + i]) / c0
+    jacobians = np.empty((2, 3, 3))
+    d_dr, d_dv = jacobians[0], jacobians[1]
+    obstacle_force_slopes(r, v, fields[int(env_par[law.EP_OBSTACLES]):], cell, law.CELL_FREE,
+                          int(env_par[law.EP_OBSTACLE_SLOTS]), force, d_dr, d_dv)
+    g_t = force[0] * cos_t + force[1] * sin_t
+    g_n = -force[0] * sin_t + force[1] * cos_t
+    slopes[0, 0] += de * g_t
+    slopes[1, 0] += de * g_n
+    slopes[0, 4] += e * g_n
+    slopes[1, 4] -= e * g_t
+    for column in (2, 3, 4):
+        if column == 2:
+            dx, dy = cos_t, sin_t
+        elif column == 3:
+            dx, dy = -sin_t, cos_t
+        else:
+            dx, dy = -vy, vx
+        mx = (d_dr[0, 0] * dx + d_dr[0, 1] * dy) / c0 + d_dv[0, 0] * dx + d_dv[0, 1] * dy
+        my = (d_dr[1, 0] * dx + d_dr[1, 1] * dy) / c0 + d_dv[1, 0] * dx + d_dv[1, 1] * dy
+        slopes[0, column] += e * (mx * cos_t + my * sin_t)
+        slopes[1, column] += e * (-mx * sin_t + my * cos_t)
 
 
 @numba.njit(cache=True)
@@ -101,21 +143,28 @@ def planar_cell_slopes(u, strain_history, angle_history, compliance, alpha_axial
     others' columns stay 0). ``work``, ``loads``: real scratch (:func:`planar_cell_loads`)."""
     planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
                       work, loads)
+    with_obstacles = env_par[law.EP_OBSTACLE_SLOTS] > 0.0
     if planar_is_uniform(env_par):
         planar_uniform_slopes(u, strain_history, compliance, alpha_axial, c0, env_par, slopes)
-        return
-    u_c = np.empty(6, np.complex128)
-    out_c = np.empty(3, np.complex128)
-    work_c = np.empty((4, 3), np.complex128)
-    loads_c = np.empty(6, np.complex128)
-    for j in PLANAR_INPUTS:
-        for i in range(6):
-            u_c[i] = u[i]
-        u_c[j] += 1j * COMPLEX_STEP
-        planar_cell_loads(u_c, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell,
-                          out_c, work_c, loads_c)
-        for i in range(3):
-            slopes[i, j] = out_c[i].imag / COMPLEX_STEP
+    else:
+        par = env_par
+        if with_obstacles:   # the complex steps leave the obstacles out: their slopes are analytic
+            par = env_par.copy()
+            par[law.EP_OBSTACLE_SLOTS] = 0.0
+        u_c = np.empty(6, np.complex128)
+        out_c = np.empty(3, np.complex128)
+        work_c = np.empty((4, 3), np.complex128)
+        loads_c = np.empty(6, np.complex128)
+        for j in PLANAR_INPUTS:
+            for i in range(6):
+                u_c[i] = u[i]
+            u_c[j] += 1j * COMPLEX_STEP
+            planar_cell_loads(u_c, strain_history, angle_history, compliance, alpha_axial, c0, par, fields, cell,
+                              out_c, work_c, loads_c)
+            for i in range(3):
+                slopes[i, j] = out_c[i].imag / COMPLEX_STEP
+    if with_obstacles:
+        planar_obstacle_slopes(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, slopes, work)
 
 
 @numba.njit(cache=True)
