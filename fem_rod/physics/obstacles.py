@@ -208,6 +208,25 @@ def contact_force_slopes(r, v, record, law, force, d_force_dr, d_force_dv):
 
 
 @numba.njit(cache=True)
+def obstacle_force_sum(r, v, data, cell, first_column, n_slots, force):
+    """Σ_j F_o,j per stretched length into ``force`` (3) at one point, the candidates of :func:`obstacle_loads`
+    (real; the same sums, in the same order, as :func:`obstacle_force_slopes`)."""
+    force[0] = force[1] = force[2] = 0.0
+    law = data[:N_LAW]
+    for slot in range(n_slots):
+        j = int(cell[first_column + slot])
+        if j < 0:
+            break
+        start = N_LAW + j * N_RECORD
+        if clearly_out_of_range(r[0], r[1], r[2], data, start, law):
+            continue
+        fx, fy, fz = contact_force(r[0], r[1], r[2], v[0], v[1], v[2], data[start:start + N_RECORD], law)
+        force[0] += fx
+        force[1] += fy
+        force[2] += fz
+
+
+@numba.njit(cache=True)
 def obstacle_force_slopes(r, v, data, cell, first_column, n_slots, force, d_force_dr, d_force_dv):
     """Σ_j F_o,j per stretched length into ``force`` (3) and its slopes into ``d_force_dr``, ``d_force_dv``
     (3×3, overwritten) at one point: the candidates of :func:`obstacle_loads`, analytic slopes
@@ -246,6 +265,28 @@ def obstacle_loads(r, v, e, data, cell, first_column, n_slots, out):
         out[0] += e * fx
         out[1] += e * fy
         out[2] += e * fz
+
+
+@numba.njit(cache=True)
+def summed_forces_at(r, v, records, pegs, n_pegs, law, out):
+    """``out[i] = Σ_j F_o,j`` at each point ``r[i]``, ``v[i]``: the pegs of row ``pegs[i]`` (indices, ``n_pegs``
+    or more: none), then every wall (records from ``n_pegs`` on)."""
+    for i in range(r.shape[0]):
+        fx = fy = fz = 0.0
+        for slot in range(pegs.shape[1]):
+            j = pegs[i, slot]
+            if j >= n_pegs:
+                continue
+            gx, gy, gz = contact_force(r[i, 0], r[i, 1], r[i, 2], v[i, 0], v[i, 1], v[i, 2], records[j], law)
+            fx += gx
+            fy += gy
+            fz += gz
+        for j in range(n_pegs, records.shape[0]):
+            gx, gy, gz = contact_force(r[i, 0], r[i, 1], r[i, 2], v[i, 0], v[i, 1], v[i, 2], records[j], law)
+            fx += gx
+            fy += gy
+            fz += gz
+        out[i, 0], out[i, 1], out[i, 2] = fx, fy, fz
 
 
 def packed_data(law: np.ndarray, records: np.ndarray) -> np.ndarray:
@@ -344,6 +385,7 @@ class ObstacleIndex:
         self.walls = np.arange(self.n_pegs, len(self.records))
         self.tree = cKDTree(obstacle_set.centres) if self.n_pegs else None
         self.max_radius = obstacle_set.max_peg_radius
+        self._nearest = 4   # pegs :meth:`summed_force` asks the tree for (doubled when a point has more)
 
     def candidates_csr(self, points: np.ndarray, reach) -> tuple[np.ndarray, np.ndarray]:
         """For each point (M, ≥2), the pegs whose surface is within ``reach`` (scalar or (M,)), nearest first,
@@ -375,6 +417,25 @@ class ObstacleIndex:
         for w, wall in enumerate(self.walls):
             indices[starts + peg_counts + w] = wall
         return offsets, indices
+
+    def summed_force(self, law: np.ndarray, r: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """Σ_j F_o,j per stretched length at each point (r, V (M, 3)): the law (:func:`contact_force`) of the
+        pegs in contact range (the tree's nearest within a + g_cut of their surface) and of every wall."""
+        m = r.shape[0]
+        pegs = np.full((m, 1), self.n_pegs, dtype=np.int64)
+        if self.tree is not None and m:
+            bound = (law[L_RADIUS] + contact_range(law) + self.max_radius) * (1.0 + 1e-9)
+            k = min(self._nearest, self.n_pegs)
+            while True:
+                _, pegs = self.tree.query(r[:, :2], k=k, distance_upper_bound=bound)
+                pegs = pegs.reshape(m, k)
+                if k == self.n_pegs or np.all(pegs[:, -1] == self.n_pegs):   # a free last slot: none left out
+                    break
+                k = self._nearest = min(2 * k, self.n_pegs)
+        force = np.zeros((m, 3))
+        summed_forces_at(np.ascontiguousarray(r, dtype=float), np.ascontiguousarray(V, dtype=float), self.records,
+                         np.ascontiguousarray(pegs), self.n_pegs, law, force)
+        return force
 
     def near(self, points: np.ndarray, reach) -> list[np.ndarray]:
         """:meth:`candidates_csr` as one index array a point."""
@@ -418,10 +479,9 @@ def sampled_force(obstacles: Obstacles, rod_radius: float, r: np.ndarray, V: np.
     r3, V3, stretch = _as3(r), _as3(V), np.asarray(stretch, dtype=float)
     law = law_parameters(obstacles, rod_radius)
     if not at_cells:
-        return stretch[:, None] * nodal_force(obstacle_force(index, law, r3, V3), r3.shape[0])
+        return stretch[:, None] * index.summed_force(law, r3, V3)
     rc, Vc, ec = cell_means(r3, V3, stretch)
-    cells = ec[:, None] * nodal_force(obstacle_force(index, law, rc, Vc), rc.shape[0])
-    return cells_to_nodes(cells)
+    return cells_to_nodes(ec[:, None] * index.summed_force(law, rc, Vc))
 
 
 def cells_to_nodes(cells: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ import numba
 import numpy as np
 
 from fem_rod.physics import environment as law
-from fem_rod.physics.obstacles import obstacle_force_slopes
+from fem_rod.physics.obstacles import obstacle_force_slopes, obstacle_force_sum
 from fem_rod.physics.friction import friction_and_slopes
 from fem_rod.physics.material import strain_from_tension, strain_slope
 from fem_rod.physics.rotations import C_matrix
@@ -59,23 +59,64 @@ def planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial,
 @numba.njit(cache=True)
 def planar_is_uniform(env_par):
     """No field, no static factor: the planar law without its obstacles is the paper's friction (times
-    e cos φ), a constant in-plane gravity and the linear drag, whose slopes :func:`planar_uniform_slopes`
-    writes (the obstacles' are analytic always: :func:`planar_obstacle_slopes`)."""
+    e cos φ), a constant in-plane gravity and the linear drag (:func:`planar_uniform_terms`, analytic
+    slopes; the obstacles' are analytic always: :func:`planar_obstacle_terms`)."""
     return (env_par[law.EP_FIELD_KAPPA2] < 0.0 and env_par[law.EP_FIELD_KF] < 0.0 and env_par[law.EP_FIELD_KB] < 0.0
             and env_par[law.EP_STATIC_RATIO] == 1.0 and env_par[law.EP_CONTACT] == 0.0)
 
 
 @numba.njit(cache=True)
-def planar_obstacle_slopes(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, slopes, work):
-    """Add the obstacles' part of ∂(f·τ, f·n, q·k)/∂u to ``slopes`` (3, 6), analytic (docs/obstacles.md §6).
+def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes):
+    """The uniform planar law (:func:`planar_is_uniform`, obstacles aside) in the cell's frame into ``out``:
+    ``e cos φ (F_τ, F_n)`` of the paper's friction (:func:`fem_rod.physics.friction.friction_and_slopes`),
+    the in-plane gravity ``-g sin φ û`` and the drag ``(-C_t V_τ, -C_n V_n)``, no couple; with ``with_slopes``
+    its analytic ∂/∂u into ``slopes`` (3, 6; 7 times cheaper than complex steps, checked against them in
+    tests/test_environment_laws.py). The same law as :func:`planar_cell_loads` to round-off."""
+    e = 1.0 + strain_from_tension(u[0], strain_history, compliance, alpha_axial, c0)
+    cos_t, sin_t = np.cos(u[4]), np.sin(u[4])
+    out[0] = out[1] = out[2] = 0.0
+    if with_slopes:
+        for i in range(3):
+            for j in range(6):
+                slopes[i, j] = 0.0
+    if env_par[law.EP_GROUND] > 0.0:
+        load = env_par[law.EP_SLOPE_COS]
+        f_t, f_n, dtt, dtn, dnt, dnn = friction_and_slopes(u[2], u[3], env_par[law.EP_KAPPA2], env_par[law.EP_KF],
+                                                           env_par[law.EP_KB], env_par[law.EP_EPSV])
+        # gravity's in-plane part G = -g sin φ û in the local axes: (G·τ, G·n), ∂/∂θ = (G·n, -G·τ)
+        gx = -env_par[law.EP_GRAVITY] * env_par[law.EP_SLOPE_SIN] * env_par[law.EP_UP_X]
+        gy = -env_par[law.EP_GRAVITY] * env_par[law.EP_SLOPE_SIN] * env_par[law.EP_UP_Y]
+        g_t = gx * cos_t + gy * sin_t
+        g_n = -gx * sin_t + gy * cos_t
+        out[0] += e * load * f_t + g_t
+        out[1] += e * load * f_n + g_n
+        if with_slopes:
+            de = strain_slope(compliance, alpha_axial, c0)
+            slopes[0, 0] = de * load * f_t
+            slopes[1, 0] = de * load * f_n
+            slopes[0, 2], slopes[0, 3] = e * load * dtt, e * load * dtn
+            slopes[1, 2], slopes[1, 3] = e * load * dnt, e * load * dnn
+            slopes[0, 4] = g_n
+            slopes[1, 4] = -g_t
+    if env_par[law.EP_MEDIUM] > 0.0:
+        out[0] -= env_par[law.EP_C_T] * u[2]
+        out[1] -= env_par[law.EP_C_N] * u[3]
+        if with_slopes:
+            slopes[0, 2] -= env_par[law.EP_C_T]
+            slopes[1, 3] -= env_par[law.EP_C_N]
+
+
+@numba.njit(cache=True)
+def planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out, slopes,
+                          with_loads, with_slopes, work):
+    """Add the obstacles' part of (f·τ, f·n) to ``out`` (``with_loads``) and of its ∂/∂u to ``slopes`` (3, 6;
+    ``with_slopes``), analytic (docs/obstacles.md §6). ``work``: real scratch (4, 3).
 
     Their load is ``e G(r, V)`` in the cell's mean frame, ``G = Σ_j F_o,j``
     (:func:`fem_rod.physics.obstacles.obstacle_force_slopes`), with ``V = V_τ τ + V_n n`` and the
     BDF position ``r = (V - h̄_r)/c0``: ``dG = (∂G/∂r / c0 + ∂G/∂V) dV``, ``∂V/∂V_τ = τ``, ``∂V/∂V_n = n``,
-    ``∂V/∂θ = k × V``, ``∂τ/∂θ = n``, ``∂n/∂θ = -τ``, ``∂e/∂T_τ`` the strain's slope. ``work``: real
-    scratch (4, 3)."""
+    ``∂V/∂θ = k × V``, ``∂τ/∂θ = n``, ``∂n/∂θ = -τ``, ``∂e/∂T_τ`` the strain's slope."""
     e = 1.0 + strain_from_tension(u[0], strain_history, compliance, alpha_axial, c0)
-    de = strain_slope(compliance, alpha_axial, c0)
     cos_t, sin_t = np.cos(u[4]), np.sin(u[4])
     vx = u[2] * cos_t - u[3] * sin_t
     vy = u[2] * sin_t + u[3] * cos_t
@@ -83,12 +124,22 @@ def planar_obstacle_slopes(u, strain_history, compliance, alpha_axial, c0, env_p
     v[0], v[1], v[2] = vx, vy, 0.0
     for i in range(3):
         r[i] = (v[i] - cell[law.CELL_R_HISTORY + i]) / c0
-    jacobians = np.empty((2, 3, 3))
-    d_dr, d_dv = jacobians[0], jacobians[1]
-    obstacle_force_slopes(r, v, fields[int(env_par[law.EP_OBSTACLES]):], cell, law.CELL_FREE,
-                          int(env_par[law.EP_OBSTACLE_SLOTS]), force, d_dr, d_dv)
+    data = fields[int(env_par[law.EP_OBSTACLES]):]
+    slots = int(env_par[law.EP_OBSTACLE_SLOTS])
+    if not with_slopes:
+        obstacle_force_sum(r, v, data, cell, law.CELL_FREE, slots, force)
+    else:
+        jacobians = np.empty((2, 3, 3))
+        d_dr, d_dv = jacobians[0], jacobians[1]
+        obstacle_force_slopes(r, v, data, cell, law.CELL_FREE, slots, force, d_dr, d_dv)
     g_t = force[0] * cos_t + force[1] * sin_t
     g_n = -force[0] * sin_t + force[1] * cos_t
+    if with_loads:
+        out[0] += e * g_t
+        out[1] += e * g_n
+    if not with_slopes:
+        return
+    de = strain_slope(compliance, alpha_axial, c0)
     slopes[0, 0] += de * g_t
     slopes[1, 0] += de * g_n
     slopes[0, 4] += e * g_n
@@ -107,64 +158,46 @@ def planar_obstacle_slopes(u, strain_history, compliance, alpha_axial, c0, env_p
 
 
 @numba.njit(cache=True)
-def planar_uniform_slopes(u, strain_history, compliance, alpha_axial, c0, env_par, slopes):
-    """Analytic ∂(f·τ, f·n, q·k)/∂u of the uniform planar law (:func:`planar_is_uniform`); 7 times cheaper
-    than the complex steps, checked against them in tests/test_environment_laws.py."""
-    e = 1.0 + strain_from_tension(u[0], strain_history, compliance, alpha_axial, c0)
-    de = strain_slope(compliance, alpha_axial, c0)
-    theta = u[4]
-    cos_t, sin_t = np.cos(theta), np.sin(theta)
+def planar_cell_terms(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
+                      slopes, with_slopes, work, loads):
+    """The environment's (f·τ, f·n, q·k) at the cell means ``u`` into ``out`` (3) and, with ``with_slopes``, its
+    derivatives by ``u`` into ``slopes`` (3, 6): a uniform law (:func:`planar_is_uniform`) and the obstacles
+    analytic; any other law by :func:`planar_cell_loads`, differentiated by a complex step in each input it
+    reads (:data:`PLANAR_INPUTS`, the obstacles left out of the steps; the other columns stay 0).
+    ``work`` (4, 3), ``loads`` (6): real scratch."""
+    with_obstacles = env_par[law.EP_OBSTACLE_SLOTS] > 0.0
+    if planar_is_uniform(env_par):
+        planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes)
+        if with_obstacles:
+            planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
+                                  slopes, True, with_slopes, work)
+        return
+    planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
+                      work, loads)
+    if not with_slopes:
+        return
     for i in range(3):
         for j in range(6):
             slopes[i, j] = 0.0
-    if env_par[law.EP_GROUND] > 0.0:
-        load = env_par[law.EP_SLOPE_COS]
-        f_t, f_n, dtt, dtn, dnt, dnn = friction_and_slopes(u[2], u[3], env_par[law.EP_KAPPA2], env_par[law.EP_KF],
-                                                           env_par[law.EP_KB], env_par[law.EP_EPSV])
-        slopes[0, 0] = de * load * f_t
-        slopes[1, 0] = de * load * f_n
-        slopes[0, 2], slopes[0, 3] = e * load * dtt, e * load * dtn
-        slopes[1, 2], slopes[1, 3] = e * load * dnt, e * load * dnn
-        # gravity's in-plane part G = -g sin φ û in the local axes: (G·τ, G·n), ∂/∂θ = (G·n, -G·τ)
-        gx = -env_par[law.EP_GRAVITY] * env_par[law.EP_SLOPE_SIN] * env_par[law.EP_UP_X]
-        gy = -env_par[law.EP_GRAVITY] * env_par[law.EP_SLOPE_SIN] * env_par[law.EP_UP_Y]
-        slopes[0, 4] = -gx * sin_t + gy * cos_t
-        slopes[1, 4] = -(gx * cos_t + gy * sin_t)
-    if env_par[law.EP_MEDIUM] > 0.0:
-        slopes[0, 2] -= env_par[law.EP_C_T]
-        slopes[1, 3] -= env_par[law.EP_C_N]
-
-
-@numba.njit(cache=True)
-def planar_cell_slopes(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
-                       slopes, work, loads):
-    """:func:`planar_cell_loads` into ``out`` (3) and its derivatives by ``u`` into ``slopes`` (3, 6): analytic
-    for a uniform law, else by a complex step in each input the law reads (:data:`PLANAR_INPUTS`; the
-    others' columns stay 0). ``work``, ``loads``: real scratch (:func:`planar_cell_loads`)."""
-    planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
-                      work, loads)
-    with_obstacles = env_par[law.EP_OBSTACLE_SLOTS] > 0.0
-    if planar_is_uniform(env_par):
-        planar_uniform_slopes(u, strain_history, compliance, alpha_axial, c0, env_par, slopes)
-    else:
-        par = env_par
-        if with_obstacles:   # the complex steps leave the obstacles out: their slopes are analytic
-            par = env_par.copy()
-            par[law.EP_OBSTACLE_SLOTS] = 0.0
-        u_c = np.empty(6, np.complex128)
-        out_c = np.empty(3, np.complex128)
-        work_c = np.empty((4, 3), np.complex128)
-        loads_c = np.empty(6, np.complex128)
-        for j in PLANAR_INPUTS:
-            for i in range(6):
-                u_c[i] = u[i]
-            u_c[j] += 1j * COMPLEX_STEP
-            planar_cell_loads(u_c, strain_history, angle_history, compliance, alpha_axial, c0, par, fields, cell,
-                              out_c, work_c, loads_c)
-            for i in range(3):
-                slopes[i, j] = out_c[i].imag / COMPLEX_STEP
+    par = env_par
+    if with_obstacles:   # the complex steps leave the obstacles out: their slopes are analytic
+        par = env_par.copy()
+        par[law.EP_OBSTACLE_SLOTS] = 0.0
+    u_c = np.empty(6, np.complex128)
+    out_c = np.empty(3, np.complex128)
+    work_c = np.empty((4, 3), np.complex128)
+    loads_c = np.empty(6, np.complex128)
+    for j in PLANAR_INPUTS:
+        for i in range(6):
+            u_c[i] = u[i]
+        u_c[j] += 1j * COMPLEX_STEP
+        planar_cell_loads(u_c, strain_history, angle_history, compliance, alpha_axial, c0, par, fields, cell,
+                          out_c, work_c, loads_c)
+        for i in range(3):
+            slopes[i, j] = out_c[i].imag / COMPLEX_STEP
     if with_obstacles:
-        planar_obstacle_slopes(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, slopes, work)
+        planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out, slopes,
+                              False, True, work)
 
 
 @numba.njit(cache=True)

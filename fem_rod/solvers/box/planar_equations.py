@@ -41,7 +41,7 @@ import numpy as np
 from fem_rod.physics.friction import friction_and_slopes
 from fem_rod.physics.material import moment_component, strain_from_tension, strain_slope
 from fem_rod.solvers import newton
-from fem_rod.solvers.box.environment import PLANAR_SCRATCH, planar_cell_loads, planar_cell_slopes
+from fem_rod.solvers.box.environment import PLANAR_SCRATCH, planar_cell_terms
 
 
 N_FIELDS = 6
@@ -135,13 +135,8 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
         env_work, env_loads = env_scratch[27:39].reshape((4, 3)), env_scratch[39:45]
         env_u[0], env_u[1], env_u[2], env_u[3], env_u[4], env_u[5] = tt, tn, vt, vn, 0.5 * (yl[4] + yr[4]), kb
         hist_e, hist_theta = 0.5 * (hel + her), 0.5 * (hl[4] + hr[4])
-        if with_jacobian:
-            env_slopes[:, :] = 0.0
-            planar_cell_slopes(env_u, hist_e, hist_theta, par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0, env_par,
-                               env_fields, env_cell, env_out, env_slopes, env_work, env_loads)
-        else:
-            planar_cell_loads(env_u, hist_e, hist_theta, par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0, env_par,
-                              env_fields, env_cell, env_out, env_work, env_loads)
+        planar_cell_terms(env_u, hist_e, hist_theta, par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0, env_par, env_fields,
+                          env_cell, env_out, env_slopes, with_jacobian, env_work, env_loads)
         out[0] += env_out[0]
         out[1] += env_out[1]
         out[5] += env_out[2]
