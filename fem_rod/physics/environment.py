@@ -312,8 +312,9 @@ def medium_coefficients(scene) -> tuple[float, float]:
     return medium.coefficients(scene.body.radius, wavelength)
 
 
-def environment_parameters(scene) -> tuple[np.ndarray, np.ndarray]:
-    """(``EP_*`` parameters, field programs) of the scene; all zero (``EP_ON = 0``) without an environment."""
+def environment_parameters(scene, with_obstacles: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """(``EP_*`` parameters, field programs) of the scene; all zero (``EP_ON = 0``) without an environment.
+    ``with_obstacles`` False: without the obstacles' packed data (the sampling's nodal law reads none)."""
     par = np.zeros(N_ENV_PARAMS)
     par[EP_STATIC_RATIO] = 1.0
     par[EP_SLOPE_COS] = 1.0
@@ -356,7 +357,7 @@ def environment_parameters(scene) -> tuple[np.ndarray, np.ndarray]:
                        ("kappa1_backward", EP_FIELD_KB)):
         if name in offsets:
             par[slot] = offsets[name]
-    if env.obstacles is not None:   # their law and records after the fields (docs/obstacles.md §6)
+    if env.obstacles is not None and with_obstacles:   # their law and records after the fields (docs/obstacles.md §6)
         from fem_rod.physics.obstacles import law_parameters, obstacle_index, packed_data
 
         par[EP_OBSTACLES] = float(len(program))

@@ -20,7 +20,9 @@ penetrates an obstacle, naming the obstacle and the node. Both run before any so
 """
 from __future__ import annotations
 
+import bisect
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal, Optional
 
@@ -174,6 +176,41 @@ class Obstacles(_Strict):
         return self
 
 
+class ObstacleNames(Sequence):
+    """The obstacles' names, a lattice's formatted only when asked for (10⁴ pegs expand in a few ms)."""
+
+    def __init__(self):
+        self._starts: list[int] = []
+        self._blocks: list[tuple] = []    # (name,) or (lattice index, centres)
+        self._count = 0
+
+    def append(self, name: str) -> None:
+        self._starts.append(self._count)
+        self._blocks.append((name,))
+        self._count += 1
+
+    def add_lattice(self, index: int, centres: np.ndarray) -> None:
+        self._starts.append(self._count)
+        self._blocks.append((index, centres))
+        self._count += len(centres)
+
+    def __len__(self) -> int:
+        return self._count
+
+    def __getitem__(self, item):
+        if isinstance(item, slice):
+            return [self[i] for i in range(*item.indices(self._count))]
+        i = int(item) + (self._count if int(item) < 0 else 0)
+        if not 0 <= i < self._count:
+            raise IndexError(item)
+        block = bisect.bisect_right(self._starts, i) - 1
+        entry = self._blocks[block]
+        if len(entry) == 1:
+            return entry[0]
+        x, y = entry[1][i - self._starts[block]]
+        return f"lattices[{entry[0]}] peg at [{x:.6g}, {y:.6g}]"
+
+
 @dataclass
 class ObstacleSet:
     """Every obstacle of a scene as records (``records[j]``: kind, point, normal, radius, μ) and names.
@@ -182,7 +219,7 @@ class ObstacleSet:
     """
 
     records: np.ndarray          # (n, N_RECORD)
-    names: list[str]
+    names: ObstacleNames
     n_pegs: int
 
     @property
@@ -204,7 +241,7 @@ class ObstacleSet:
 def expand(obstacles: Obstacles) -> ObstacleSet:
     """The :class:`ObstacleSet` of a scene's obstacles: lattices expanded into pegs."""
     default = obstacles.friction
-    rows, names = [], []
+    rows, names = [], ObstacleNames()
 
     def peg_rows(centres, radius, friction):
         block = np.zeros((len(centres), N_RECORD))
@@ -221,7 +258,7 @@ def expand(obstacles: Obstacles) -> ObstacleSet:
     for index, lattice in enumerate(obstacles.lattices):
         centres = lattice.centres()
         rows.append(peg_rows(centres, lattice.radius, lattice.friction))
-        names += [f"lattices[{index}] peg at [{x:.6g}, {y:.6g}]" for x, y in centres]
+        names.add_lattice(index, centres)
     n_pegs = sum(len(block) for block in rows)
     for index, wall in enumerate(obstacles.walls):
         block = np.zeros((1, N_RECORD))

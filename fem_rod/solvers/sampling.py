@@ -64,7 +64,7 @@ def to_global(frames: np.ndarray, local: np.ndarray) -> np.ndarray:
 def environment_force(primal: PrimalFields, scene: Scene, static: bool = False) -> np.ndarray:
     """The environment's force per unstretched length at the nodes (:mod:`fem_rod.physics.environment`),
     without the slope's gravity (the energy budget's gravity work), from the sampled fields."""
-    par, fields = environment_parameters(scene)
+    par, fields = environment_parameters(scene, with_obstacles=False)   # the obstacles' forces are added below
     velocity = np.zeros_like(primal.V) if static else primal.V
     force, _ = environment_loads_at_nodes(primal.r, velocity, primal.omega, primal.frames[:, 0], 1.0 + primal.eps,
                                           par, fields)

@@ -16,9 +16,11 @@ from __future__ import annotations
 
 from typing import Optional
 
+import numba
 import numpy as np
 
 from fem_rod.physics.obstacles import _as3, contact_range, law_parameters, obstacle_index, pair_gaps
+from fem_rod.scene.obstacles import R_RADIUS, R_X, R_Y
 
 MARGIN_FLOOR = 0.02     # in L: the least margin, whatever the speeds
 FIRST_MARGIN = 0.1      # in L: the margin of the first step (no motion known yet)
@@ -30,6 +32,30 @@ def scene_obstacles(scene):
     """The scene's :class:`~fem_rod.scene.obstacles.Obstacles`, or None."""
     environment = getattr(scene, "environment", None)
     return getattr(environment, "obstacles", None) if environment is not None else None
+
+
+@numba.njit(cache=True)
+def step_candidates(kept, mid, half, records, n_pegs, reach, out):
+    """The obstacles of each cell's kept list (``kept`` (n_cells, w), -1 after) within ``reach + h/2`` of its
+    midpoint (a peg's surface; every wall) into ``out`` (same shape, -1 after), in the kept order; the widest
+    list's length."""
+    width = 0
+    for k in range(kept.shape[0]):
+        count = 0
+        for slot in range(kept.shape[1]):
+            j = int(kept[k, slot])
+            if j < 0:
+                break
+            if j < n_pegs:
+                dx, dy = mid[k, 0] - records[j, R_X], mid[k, 1] - records[j, R_Y]
+                if np.sqrt(dx * dx + dy * dy) - records[j, R_RADIUS] > reach + half[k]:
+                    continue
+            out[k, count] = j
+            count += 1
+        for slot in range(count, kept.shape[1]):
+            out[k, slot] = -1.0
+        width = max(width, count)
+    return width
 
 
 class BoxObstacles:
@@ -45,63 +71,76 @@ class BoxObstacles:
         self.law = law_parameters(obstacles, scene.body.radius)
         self.rod_radius = scene.body.radius
         self.g_cut = contact_range(self.law)
-        self._candidate_codes: Optional[np.ndarray] = None
-        self._listed_at = None
+        self._coarse: Optional[np.ndarray] = None      # the kept list and where it was built (mid, half, margin)
+        self._coarse_at = None
+        self._listed_at = None                         # this step's list: (mid, half, margin)
         self._columns: Optional[np.ndarray] = None
         self.width = 1
         self.builds = 0
 
     def forget(self) -> None:
         """Drop the kept list (the next :meth:`columns` builds one)."""
-        self._candidate_codes = self._listed_at = self._columns = None
+        self._coarse = self._coarse_at = self._listed_at = self._columns = None
 
-    def _moved(self, mid: np.ndarray, half: np.ndarray) -> float:
-        """The most a cell moved since the list was built (its midpoint, plus its half-length's growth)."""
-        listed_mid, listed_half, _ = self._listed_at
+    @staticmethod
+    def _moved(mid: np.ndarray, half: np.ndarray, listed_at) -> float:
+        """The most a cell moved since ``listed_at`` (its midpoint, plus its half-length's growth)."""
+        listed_mid, listed_half, _ = listed_at
         return float(np.max(np.linalg.norm(mid - listed_mid, axis=1) + np.maximum(half - listed_half, 0.0)))
 
     def columns(self, chain: np.ndarray, margin: float) -> np.ndarray:
         """Candidate columns (n_cells, width) for the cells of the node chain (N, 3): obstacle indices, -1 after.
 
-        ``margin``: what a node may move in the coming step (None before the first); the kept list
-        serves while the cells moved less than its margin minus this."""
+        ``margin``: what a node may move in the coming step (None before the first). The step's list is
+        the kept list's obstacles within ``a + g_cut + h/2 + margin`` of each midpoint; the kept list
+        serves while the cells moved less than its margin minus this, else it is built again."""
         mid = 0.5 * (chain[1:] + chain[:-1])
         half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
         step = max(FIRST_MARGIN if margin is None else margin, MARGIN_FLOOR)
-        if self._columns is not None and self._moved(mid, half) + step <= self._listed_at[2]:
-            return self._columns
-        margin = KEPT_STEPS * step
-        reach = self.rod_radius + self.g_cut + half + margin
-        self._listed_at = (mid, half, margin)
-        offsets, indices = self.index.candidates_csr(mid, reach)
+        if self._coarse is None or self._moved(mid, half, self._coarse_at) + step > self._coarse_at[2]:
+            self._build(mid, half, KEPT_STEPS * step)
+        fine = np.empty_like(self._coarse)
+        width = step_candidates(self._coarse, np.ascontiguousarray(mid), half, self.set.records, self.set.n_pegs,
+                                self.rod_radius + self.g_cut + step, fine)
+        self._listed_at = (mid, half, step)
+        self.width = max(1, width)
+        self._columns = fine[:, :self.width]
+        return self._columns
+
+    def _build(self, mid: np.ndarray, half: np.ndarray, margin: float) -> None:
+        """The kept list: the tree's pegs within ``a + g_cut + h/2 + margin`` of each midpoint, then the walls,
+        each cell's in index order."""
+        offsets, indices = self.index.candidates_csr(mid, self.rod_radius + self.g_cut + half + margin)
         counts = np.diff(offsets)
         n_cells = mid.shape[0]
         rows = np.repeat(np.arange(n_cells), counts)
         codes = rows * len(self.set.records) + indices
         codes.sort()   # each cell's obstacles in the order of their indices (module docstring)
-        self._candidate_codes = codes
-        self.width = max(1, int(counts.max(initial=0)))
-        out = np.full((n_cells, self.width), -1.0)
-        out[rows, np.arange(indices.size) - offsets[rows]] = codes % len(self.set.records)
-        self._columns = out
+        coarse = np.full((n_cells, max(1, int(counts.max(initial=0)))), -1.0)
+        coarse[rows, np.arange(indices.size) - offsets[rows]] = codes % len(self.set.records)
+        self._coarse, self._coarse_at = coarse, (mid, half, margin)
         self.builds += 1
-        return out
+
+    def _candidate_codes(self) -> np.ndarray:
+        """``cell * n_obstacles + obstacle`` of this step's candidates."""
+        rows, slots = np.nonzero(self._columns >= 0)
+        return rows * len(self.set.records) + self._columns[rows, slots].astype(np.int64)
 
     def missed(self, chain: np.ndarray) -> Optional[str]:
         """After a step: the first cell in contact range of an obstacle not among its candidates (a message), else None."""
-        if self._candidate_codes is None:
+        if self._listed_at is None:
             return None
         mid = 0.5 * (chain[1:] + chain[:-1])
         half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
         # an obstacle left out was farther than a + g_cut + h/2 + margin from the listed midpoint: no cell
         # that moved less than the margin (its half-length grown by as little) can have reached it
-        if self._moved(mid, half) <= self._listed_at[2]:
+        if self._moved(mid, half, self._listed_at) <= self._listed_at[2]:
             return None
         cells, obstacles = self.index.pairs(mid, self.rod_radius + self.g_cut + half)
         gap, _ = pair_gaps(self.set.records[obstacles], _as3(mid)[cells], self.rod_radius)
         close = gap < self.g_cut + half[cells]
         codes = cells[close] * len(self.set.records) + obstacles[close]
-        lost = ~np.isin(codes, self._candidate_codes)
+        lost = ~np.isin(codes, self._candidate_codes())
         if not lost.any():
             return None
         k, j = int(cells[close][lost][0]), int(obstacles[close][lost][0])
