@@ -267,11 +267,11 @@ def test_planar_rows_take_the_obstacles_slopes_by_the_chain_rule():
         cell = np.concatenate([v - c0 * target, [0.0, 1.0]])
         out, slopes = np.zeros(3), np.zeros((3, 6))
         planar_cell_terms(u, strain_history, 0.0, compliance, alpha_axial, c0, par, fields, cell, out, slopes, True,
-                          np.zeros((4, 3)), np.zeros(6))
+                          np.zeros((4, 3)), np.zeros(6), np.zeros((3, 6)))
         assert np.abs(out).max() > 1e-3   # in contact
         residual_only = np.zeros(3)       # the rows' residual pass: the same loads, to the bit
         planar_cell_terms(u, strain_history, 0.0, compliance, alpha_axial, c0, par, fields, cell, residual_only,
-                          slopes.copy(), False, np.zeros((4, 3)), np.zeros(6))
+                          slopes.copy(), False, np.zeros((4, 3)), np.zeros(6), np.zeros((3, 6)))
         assert np.array_equal(residual_only, out)
         general = np.zeros(3)             # the environment's law (its obstacle term): the same to round-off
         planar_cell_loads(u, strain_history, 0.0, compliance, alpha_axial, c0, par, fields, cell, general,

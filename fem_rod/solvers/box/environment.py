@@ -28,7 +28,8 @@ from fem_rod.physics.rotations import C_matrix
 COMPLEX_STEP = 1e-30
 
 
-PLANAR_SCRATCH = 45   # the rows' real scratch: u (6), out (3), slopes (3 x 6), work (4 x 3), loads (6)
+# the rows' real scratch, rows of 6: u, out (3), slopes (3 x 6), work (4 x 3), loads (6), obstacle slopes (3 x 6)
+PLANAR_SCRATCH = (13, 6)
 # The cell means the planar law reads (T_τ through the strain, V_τ, V_n, θ); T_n and Ω_b it does not.
 PLANAR_INPUTS = (0, 2, 3, 4)
 
@@ -56,7 +57,7 @@ def planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial,
     out[2] = loads[5]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def planar_is_uniform(env_par):
     """No field, no static factor: the planar law without its obstacles is the paper's friction (times
     e cos φ), a constant in-plane gravity and the linear drag (:func:`planar_uniform_terms`, analytic
@@ -65,7 +66,7 @@ def planar_is_uniform(env_par):
             and env_par[law.EP_STATIC_RATIO] == 1.0 and env_par[law.EP_CONTACT] == 0.0)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes):
     """The uniform planar law (:func:`planar_is_uniform`, obstacles aside) in the cell's frame into ``out``:
     ``e cos φ (F_τ, F_n)`` of the paper's friction (:func:`fem_rod.physics.friction.friction_and_slopes`),
@@ -106,11 +107,11 @@ def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par
             slopes[1, 3] -= env_par[law.EP_C_N]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out, slopes,
-                          with_loads, with_slopes, work):
+                          with_loads, with_slopes, work, jacobians):
     """Add the obstacles' part of (f·τ, f·n) to ``out`` (``with_loads``) and of its ∂/∂u to ``slopes`` (3, 6;
-    ``with_slopes``), analytic (docs/obstacles.md §6). ``work``: real scratch (4, 3).
+    ``with_slopes``), analytic (docs/obstacles.md §6). ``work`` (4, ≥3), ``jacobians`` (3, 6): real scratch.
 
     Their load is ``e G(r, V)`` in the cell's mean frame, ``G = Σ_j F_o,j``
     (:func:`fem_rod.physics.obstacles.obstacle_force_slopes`), with ``V = V_τ τ + V_n n`` and the
@@ -129,8 +130,7 @@ def planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_pa
     if not with_slopes:
         obstacle_force_sum(r, v, data, cell, law.CELL_FREE, slots, force)
     else:
-        jacobians = np.empty((2, 3, 3))
-        d_dr, d_dv = jacobians[0], jacobians[1]
+        d_dr, d_dv = jacobians[:, 0:3], jacobians[:, 3:6]
         obstacle_force_slopes(r, v, data, cell, law.CELL_FREE, slots, force, d_dr, d_dv)
     g_t = force[0] * cos_t + force[1] * sin_t
     g_n = -force[0] * sin_t + force[1] * cos_t
@@ -159,18 +159,18 @@ def planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_pa
 
 @numba.njit(cache=True)
 def planar_cell_terms(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
-                      slopes, with_slopes, work, loads):
+                      slopes, with_slopes, work, loads, jacobians):
     """The environment's (f·τ, f·n, q·k) at the cell means ``u`` into ``out`` (3) and, with ``with_slopes``, its
     derivatives by ``u`` into ``slopes`` (3, 6): a uniform law (:func:`planar_is_uniform`) and the obstacles
     analytic; any other law by :func:`planar_cell_loads`, differentiated by a complex step in each input it
     reads (:data:`PLANAR_INPUTS`, the obstacles left out of the steps; the other columns stay 0).
-    ``work`` (4, 3), ``loads`` (6): real scratch."""
+    ``work`` (4, ≥3), ``loads`` (6), ``jacobians`` (3, 6): real scratch."""
     with_obstacles = env_par[law.EP_OBSTACLE_SLOTS] > 0.0
     if planar_is_uniform(env_par):
         planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes)
         if with_obstacles:
             planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
-                                  slopes, True, with_slopes, work)
+                                  slopes, True, with_slopes, work, jacobians)
         return
     planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
                       work, loads)
@@ -197,7 +197,7 @@ def planar_cell_terms(u, strain_history, angle_history, compliance, alpha_axial,
             slopes[i, j] = out_c[i].imag / COMPLEX_STEP
     if with_obstacles:
         planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out, slopes,
-                              False, True, work)
+                              False, True, work, jacobians)
 
 
 @numba.njit(cache=True)

@@ -130,13 +130,12 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     out[4] = (yr[4] - yl[4]) / ds - kb
     out[5] = (mr - ml) / ds + e_pt * tn + e_pq * torque
     if env_par is not None:   # the environment's load (docs/environment.md §5)
-        env_u, env_out = env_scratch[0:6], env_scratch[6:9]
-        env_slopes = env_scratch[9:27].reshape((3, N_FIELDS))
-        env_work, env_loads = env_scratch[27:39].reshape((4, 3)), env_scratch[39:45]
+        env_u, env_out, env_slopes = env_scratch[0], env_scratch[1], env_scratch[2:5]   # rows: no reshape (slow)
+        env_work, env_loads, env_jacobians = env_scratch[5:9], env_scratch[9], env_scratch[10:13]
         env_u[0], env_u[1], env_u[2], env_u[3], env_u[4], env_u[5] = tt, tn, vt, vn, 0.5 * (yl[4] + yr[4]), kb
         hist_e, hist_theta = 0.5 * (hel + her), 0.5 * (hl[4] + hr[4])
         planar_cell_terms(env_u, hist_e, hist_theta, par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0, env_par, env_fields,
-                          env_cell, env_out, env_slopes, with_jacobian, env_work, env_loads)
+                          env_cell, env_out, env_slopes, with_jacobian, env_work, env_loads, env_jacobians)
         out[0] += env_out[0]
         out[1] += env_out[1]
         out[5] += env_out[2]
