@@ -35,6 +35,8 @@ checkpoint that cannot be written (disk full) is reported once and the run goes 
 Ctrl-C takes effect at the end of the step under way (a second Ctrl-C at once):
 the state is saved to the checkpoint, if there is one, and :class:`RunInterrupted`
 says where the run stopped; calling again with the same checkpoint resumes.
+:func:`stop_at_step_end` does the same for the command line's SIGTERM, also when
+SIGINT is ignored (a job started with ``&`` from a script, as batch jobs are).
 """
 from __future__ import annotations
 
@@ -66,14 +68,27 @@ class RunInterrupted(KeyboardInterrupt):
         self.time, self.done, self.total, self.checkpoint = time, done, total, checkpoint
 
 
+_LOOPS_UNDER_WAY: list["_InterruptAtStepEnd"] = []
+
+
+def stop_at_step_end() -> bool:
+    """Ask the time loop under way to stop after its step, as Ctrl-C does; False when no loop runs."""
+    if not _LOOPS_UNDER_WAY:
+        return False
+    _LOOPS_UNDER_WAY[-1]._note(signal.SIGINT, None)
+    return True
+
+
 class _InterruptAtStepEnd:
     """Within the time loop, Ctrl-C is noted and acted on after the step under way (a second one at once)."""
 
     def __enter__(self) -> "_InterruptAtStepEnd":
-        self.requested, self._previous = False, None
-        if threading.current_thread() is threading.main_thread() and \
-                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-            self._previous = signal.signal(signal.SIGINT, self._note)
+        self.requested, self._previous, self._listed = False, None, False
+        if threading.current_thread() is threading.main_thread():
+            _LOOPS_UNDER_WAY.append(self)
+            self._listed = True
+            if signal.getsignal(signal.SIGINT) is signal.default_int_handler:   # an ignored SIGINT stays ignored
+                self._previous = signal.signal(signal.SIGINT, self._note)
         return self
 
     def _note(self, signum, frame) -> None:
@@ -84,6 +99,8 @@ class _InterruptAtStepEnd:
     def __exit__(self, *exc) -> bool:
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)
+        if self._listed:
+            _LOOPS_UNDER_WAY.remove(self)
         return False
 
 

@@ -180,13 +180,24 @@ def test_the_same_run_again_replaces_its_results(tmp_path):
     assert done.returncode == 0 and read_result(out / "result.npz")[2]["metrics"]["stride"] == first
 
 
+def _as_foreground_job():
+    """SIGINT as a terminal's foreground job has it (pytest may itself run as a background job, SIGINT ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _as_background_job():
+    """SIGINT ignored, as for a job started with ``&`` from a script (a batch job that gets SIGTERM)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _interrupt(args, after_steps: int = 20, signum=signal.SIGINT):
-    """Start ``fem-rod ARGS --log-steps``, send Ctrl-C (``signum``) once it has taken ``after_steps`` steps
-    (on a fresh machine the first run compiles for a while first); (returncode, stderr without the
-    per-step lines)."""
+    """Start ``fem-rod ARGS --log-steps``, send ``signum`` once it has taken ``after_steps`` steps (on a
+    fresh machine the first run compiles for a while first); (returncode, stderr without the per-step
+    lines). A Ctrl-C reaches a foreground job; a SIGTERM is sent to a background job, whose SIGINT is ignored."""
     process = subprocess.Popen([sys.executable, "-m", "fem_rod", *map(str, args), "--log-steps"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO,
-                               start_new_session=True)
+                               start_new_session=True,
+                               preexec_fn=_as_background_job if signum == signal.SIGTERM else _as_foreground_job)
     kept, steps = [], 0
     for line in process.stderr:
         if line.startswith("t = "):
@@ -218,7 +229,7 @@ def test_two_runs_never_write_one_folder_at_once(tmp_path):
     out = tmp_path / "run"
     first = subprocess.Popen([sys.executable, "-m", "fem_rod", "run", NOMINAL, "--quiet", "--periods", "2000",
                               "--set", "N=11", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             text=True, cwd=REPO, start_new_session=True)
+                             text=True, cwd=REPO, start_new_session=True, preexec_fn=_as_foreground_job)
     try:
         deadline = time.time() + 60
         while not (out / ".fem-rod.lock").exists() and time.time() < deadline:

@@ -41,7 +41,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _terminate_as_interrupt(signum, frame) -> None:
-    """SIGTERM goes through the SIGINT handler in force, so a run stops at the end of its step and saves."""
+    """SIGTERM stops a time loop at the end of its step (it saves), even where SIGINT is ignored (a
+    background job of a script); elsewhere it goes through the SIGINT handler in force."""
+    from fem_rod.simulation import stop_at_step_end
+
+    if stop_at_step_end():
+        return
     handler = signal.getsignal(signal.SIGINT)
     if callable(handler):
         handler(signal.SIGINT, frame)
