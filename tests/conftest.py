@@ -85,3 +85,31 @@ def assert_resume_equals_uninterrupted(args: list[str], tmp_path: Path) -> None:
     assert np.array_equal(resumed.t, whole.t)
     for name in whole.fields:
         assert np.array_equal(resumed[name], whole[name]), name
+
+
+def fem_rod_in_this_process(*args, env=None, cwd=None):
+    """``fem-rod ARGS`` through :func:`fem_rod.cli.main` in this interpreter, as a CompletedProcess
+    (returncode, stdout, stderr). For commands refused before any solve, where a fresh interpreter
+    would cost a second of start-up per case; the installed command's own path (``python -m fem_rod``,
+    exit code, no traceback) keeps its subprocess tests."""
+    import contextlib
+    import io
+    import os
+    import subprocess
+
+    from fem_rod.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    saved_cwd, saved_env = os.getcwd(), dict(os.environ)
+    try:
+        os.chdir(cwd or REPO)
+        os.environ.update(env or {})
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main([str(a) for a in args])
+    finally:
+        os.chdir(saved_cwd)
+        os.environ.clear()
+        os.environ.update(saved_env)
+    done = subprocess.CompletedProcess(["fem-rod", *map(str, args)], code, out.getvalue(), err.getvalue())
+    assert "Traceback" not in done.stderr, done.stderr
+    return done

@@ -15,7 +15,7 @@ import pytest
 
 from fem_rod.studies.optimize import run_optimization
 from fem_rod.studies.optimize_spec import optimize_spec_from_dict
-from tests.conftest import SCENES
+from tests.conftest import SCENES, fem_rod_in_this_process
 
 NOMINAL = SCENES / "nominal.toml"
 TINY = {"N": 11, "periods": 2, "run.measure_periods": 1}     # finite runs of ~0.1 s
@@ -71,7 +71,7 @@ def _trace(path):
 ])
 def test_bad_specs_exit_2_before_anything_runs(tmp_path, changes, message):
     spec = _write(tmp_path, _spec(tmp_path, **changes))
-    done = _cli("optimize", spec)
+    done = fem_rod_in_this_process("optimize", spec)
     assert done.returncode == 2, done.stderr
     assert message in done.stderr
     assert "Traceback" not in done.stderr
@@ -244,14 +244,14 @@ def _pegs(tmp_path, **changes):
     ({"protocol": "steady"}, "protocol = 'steady': environment.obstacles depends on where the body is"),
 ])
 def test_environment_scenes_refuse_gradients_and_the_steady_protocol(tmp_path, changes, message):
-    done = _cli("optimize", _write(tmp_path, _pegs(tmp_path, **changes)))
+    done = fem_rod_in_this_process("optimize", _write(tmp_path, _pegs(tmp_path, **changes)))
     assert done.returncode == 2, done.stderr
     assert message in done.stderr and "Traceback" not in done.stderr
     assert not (tmp_path / "history.json").exists()
 
 
 def test_the_steady_protocol_refuses_surroundings_that_depend_on_position(tmp_path):
-    done = _cli("run", PEGS, "--protocol", "steady", "--set", "N=11")
+    done = fem_rod_in_this_process("run", PEGS, "--protocol", "steady", "--set", "N=11")
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert "run.protocol = 'steady': environment.obstacles depends on where the body is" in done.stderr
     from fem_rod.scene import load_scene

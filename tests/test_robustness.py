@@ -20,14 +20,17 @@ import numpy as np
 import pytest
 
 from fem_rod.io.results import read_result
-from tests.conftest import REPO, SCENES
+from tests.conftest import REPO, SCENES, fem_rod_in_this_process
 
 NOMINAL = str(SCENES / "nominal.toml")
 QUICK = ["--periods", "1", "--set", "N=11", "--quiet"]    # about 0.3 s of solving
 
 
-def fem_rod(*args, env=None, timeout=300, cwd=None):
-    """Run ``fem-rod ARGS`` in a fresh interpreter; no traceback may reach the user."""
+def fem_rod(*args, env=None, timeout=300, cwd=None, fresh=False):
+    """Run ``fem-rod ARGS`` (``fresh``: in a fresh interpreter, as a user's shell does, else through the
+    same ``main`` in this one, a second cheaper a call); no traceback may reach the user."""
+    if not fresh:
+        return fem_rod_in_this_process(*args, env=env, cwd=cwd)
     full_env = {**os.environ, **(env or {})}
     done = subprocess.run([sys.executable, "-m", "fem_rod", *map(str, args)], capture_output=True, text=True,
                           timeout=timeout, env=full_env, cwd=cwd or REPO)
@@ -112,7 +115,7 @@ def test_disk_full_at_the_end_keeps_the_summary_and_saves_to_a_fallback(tmp_path
         pytest.skip("cannot mount a tmpfs here")
     try:
         (tmp_path / "tmp").mkdir()
-        done = fem_rod("run", NOMINAL, "--periods", "2", "--quiet", "--json", "--out", small / "run",
+        done = fem_rod("run", NOMINAL, "--periods", "2", "--quiet", "--json", "--out", small / "run", fresh=True,
                        env={"TMPDIR": str(tmp_path / "tmp")})
         _assert_rescued(done, tmp_path, small / "run")
     finally:
@@ -273,7 +276,7 @@ def test_the_reported_dt_is_the_step_used():
 
 def test_an_si_time_step_is_refused_in_seconds(tmp_path):
     path = scene_file(tmp_path, SI_SNAKE + "[numerics]\ndt = 0.5\n")
-    done = fem_rod("run", path, "--quiet")
+    done = fem_rod("run", path, "--quiet", fresh=True)   # exit 2 from the installed command, too
     assert done.returncode == 2
     assert "numerics.dt = 0.5 s = 0.25 L/c" in done.stderr and "forcing period T = 1/n_w (n_w = 1) = 2 s" in done.stderr
     assert "numerics.dt <= 0.25 s" in done.stderr
@@ -564,7 +567,7 @@ def test_an_empty_or_overlong_out_is_refused(tmp_path):
 @pytest.mark.slow
 def test_animate_into_a_new_folder_writes_the_file_it_reports(tmp_path, finished_result):
     movie = tmp_path / "new" / "folder" / "body.gif"
-    done = fem_rod("animate", finished_result, "--out", movie, "--frames", "3")
+    done = fem_rod("animate", finished_result, "--out", movie, "--frames", "3", fresh=True)
     assert done.returncode == 0 and f"animation: {movie}" in done.stdout and movie.stat().st_size > 0
 
 

@@ -22,7 +22,7 @@ from fem_rod.scene import SceneError, load_scene
 from fem_rod.studies.parameters import override_texts, resolve_parameter, resolve_parameters
 from fem_rod.studies.sensitivity import OBSERVABLES, cycle_observables, cycle_sensitivities, refine_cycle
 from fem_rod.studies.steady import periodic_steady_state
-from tests.conftest import SCENES
+from tests.conftest import SCENES, fem_rod_in_this_process
 
 NOMINAL = SCENES / "nominal.toml"
 COARSE = ["N=21", "dt=0.02", "run.measure_periods=2"]
@@ -172,7 +172,7 @@ def test_run_prints_sensitivities_in_its_json():
     (["--protocol", "steady", "--sensitivities", "alpha", "--set", "dim=3"], "planar scenes only"),
 ])
 def test_bad_sensitivity_requests_exit_2_before_any_solve(args, message):
-    done = _cli("run", str(NOMINAL), *args)
+    done = fem_rod_in_this_process("run", str(NOMINAL), *args)
     assert done.returncode == 2
     assert message in done.stderr
     assert "Traceback" not in done.stderr
