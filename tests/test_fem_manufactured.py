@@ -248,9 +248,8 @@ def exact(dim: int) -> Exact:
     return Exact(dim)
 
 
-@pytest.mark.compat
 @pytest.mark.slow
-@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("dim", [pytest.param(2, marks=pytest.mark.compat), 3])   # compat: the forcing path once
 def test_p1_dg0_converges_at_second_order_in_space(dim):
     """Measured (Δt = 2.5e-3, BDF2, t = 0.4): positions 2.02 in the plane and 2.02 in 3D, tangents 1.84."""
     nodes = [9, 17, 33]

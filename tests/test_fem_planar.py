@@ -10,7 +10,10 @@ from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
 from tests.conftest import SCENES, make_scene, needs_dolfinx
 
-pytestmark = [pytest.mark.fem, pytest.mark.compat, needs_dolfinx]
+# Every test here re-runs on current DOLFINx (compat), the stride comparison at one damping (its
+# other cases add no call of fem/compat.py, only physics that 0.5.2 checks).
+pytestmark = [pytest.mark.fem, needs_dolfinx]
+compat = pytest.mark.compat
 
 
 def stride(solver, overrides):
@@ -21,7 +24,7 @@ def stride(solver, overrides):
 
 
 @pytest.mark.parametrize("kappa1", [0.0, 0.5])
-@pytest.mark.parametrize("alpha", [0.1, 1.0, 10.0])
+@pytest.mark.parametrize("alpha", [0.1, pytest.param(1.0, marks=compat), 10.0])
 def test_fem_and_box_converge_to_the_same_stride(alpha, kappa1):
     """Finite run of 4 periods: the gap is within 0.5 % and shrinks at second order in N
     (unless it is already below 0.2 %, where the two solvers' time errors dominate)."""
@@ -51,6 +54,7 @@ def null_space_dimension(layout, inextensible):
     return int(np.sum(singular < 1e-9 * singular.max()))
 
 
+@compat
 @pytest.mark.parametrize("inextensible", [True, False])
 @pytest.mark.parametrize("layout", ["P1-DG0", "P2-DG1"])
 def test_offered_element_pairs_have_only_rigid_null_modes(layout, inextensible):
@@ -58,6 +62,7 @@ def test_offered_element_pairs_have_only_rigid_null_modes(layout, inextensible):
     assert null_space_dimension(layout, inextensible) == 3
 
 
+@compat
 def test_null_mode_check_catches_the_p2_dg0_bubble(monkeypatch):
     """Negative control: P2 position with a DG0 force leaves one free bubble per cell (MODEL.md §8)."""
     from fem_rod.solvers.fem import planar
@@ -66,6 +71,7 @@ def test_null_mode_check_catches_the_p2_dg0_bubble(monkeypatch):
     assert null_space_dimension("P2-DG0", True) > 3
 
 
+@compat
 def test_p2_dg1_matches_p1_dg0_and_box_on_the_crawler():
     common = ["N=26", "dt=0.01", "periods=4"]
     p2 = stride("fem", common + ['numerics.fem_elements="P2-DG1"'])
@@ -75,12 +81,14 @@ def test_p2_dg1_matches_p1_dg0_and_box_on_the_crawler():
     assert abs(p2 - box_fine) < 2e-3 * abs(box_fine)
 
 
+@compat
 def test_mumps_and_petsc_lu_agree():
     a = stride("fem", ["periods=2", 'numerics.linear_solver="petsc"'])
     b = stride("fem", ["periods=2", 'numerics.linear_solver="mumps"'])
     assert a == pytest.approx(b, rel=1e-10)
 
 
+@compat
 @pytest.mark.parametrize("dim", [2, 3])
 def test_a_zero_pivot_of_petsc_lu_is_solved_again_with_mumps_in_the_same_step(dim):
     """Both FEM solvers meet a failed PETSc LU the same way: the step is solved again with MUMPS

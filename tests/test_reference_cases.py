@@ -112,9 +112,8 @@ ENERGY_SCENE = dict(body={"EI": 13.0, "alpha": 0.1, "moment_balance": "kirchhoff
                     actuation={"amplitude": 66.0, "ramp_periods": 0.5}, run={"periods": 0.5})
 
 
-@pytest.mark.compat
 @pytest.mark.parametrize("solver", SOLVERS)
-@pytest.mark.parametrize("scheme,order", [("backward_euler", 1.0), ("bdf2", 2.0)])
+@pytest.mark.parametrize("scheme,order", [("backward_euler", 1.0), pytest.param("bdf2", 2.0, marks=pytest.mark.compat)])
 def test_energy_balance_closes_at_scheme_order(solver, scheme, order):
     residuals = []
     for dt in (0.01, 0.005, 0.0025, 0.00125):

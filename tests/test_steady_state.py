@@ -51,8 +51,7 @@ def test_cli_steady_protocol_reports_residual(capsys):
     assert len(data["stride_per_period"]) == 4 and max(data["stride_per_period"]) - min(data["stride_per_period"]) < 1e-6
 
 
-@pytest.mark.compat
-@pytest.mark.slow
+@pytest.mark.slow   # not compat: the FEM's steady protocol is test_sensitivities' compat case too
 @pytest.mark.fem
 @needs_dolfinx
 def test_fem_steady_state_is_the_cycle_of_a_long_fem_run():
@@ -63,8 +62,8 @@ def test_fem_steady_state_is_the_cycle_of_a_long_fem_run():
     assert steady.converged and steady.residual < 1e-8, steady.message
     long_run = simulate(load_scene(NOMINAL, COARSE + ["alpha=0.1", "periods=100"]), "fem")
     assert steady.gait.stride == pytest.approx(measure_gait(long_run.trajectory, 1.0, 2).stride, rel=1e-6)
-    finite = simulate(scene, "fem")
-    assert abs(measure_gait(finite.trajectory, 1.0, 2).stride / steady.gait.stride - 1) > 1e-3
+    finite = long_run.trajectory.window(0.0, scene.duration)   # the scene's own run: the same first periods
+    assert abs(measure_gait(finite, 1.0, 2).stride / steady.gait.stride - 1) > 1e-3
 
 
 def test_steady_protocol_is_refused_in_3d():
