@@ -135,3 +135,60 @@ def test_muscle_loads_and_the_ufl_couple_agree(mode):
         m_act, q = laws.muscle_couple(ufl.as_ufl(float(wave[k])), muscles, axis)
         np.testing.assert_allclose([evaluate(m_act[i]) for i in range(3)], active[k], rtol=1e-15, atol=1e-15)
         np.testing.assert_allclose([evaluate(q[i]) for i in range(3)], torque[k], rtol=1e-15, atol=1e-15)
+
+
+# -- the contact pressure that cannot pull (fem_rod.physics.contact_pressure) ------------------------
+
+def _pressure_points():
+    """(E, D) over the whole range: no contact, light touch, deep contact; approaching (D < 0), leaving
+    slowly and fast (D up to 10 E), each branch of the clamp."""
+    elastic = np.array([0.0, 1e-300, 1e-99, 1e-12, 3e-4, 0.7, 1.0, 250.0, 4e4])
+    ratio = np.array([-50.0, -1.0, 0.0, 0.19, 0.2, 0.21, 0.3, 0.79, 0.8, 0.81, 0.95, 0.99, 1.0, 1.01, 1.05, 1.2, 1.79, 1.81, 10.0])
+    E, R = np.meshgrid(elastic, ratio)
+    return E.ravel(), (R * E).ravel()
+
+
+def test_contact_pressure_never_pulls_and_is_the_elastic_part_without_damping():
+    from fem_rod.physics.contact_pressure import E_FLOOR, NO_PULL_WIDTH, contact_pressure
+
+    E, D = _pressure_points()
+    N = np.array([contact_pressure(e, d) for e, d in zip(E, D)])
+    assert np.all(N >= 0.0)
+    assert np.all(N[E <= E_FLOOR] == 0.0)                       # no elastic part, no force
+    assert np.all(N[D >= 1.81 * E] == 0.0)                       # fast separation: exactly no force
+    clear = (D <= 0.2 * E) & (E > E_FLOOR)
+    assert np.all(N[clear] == E[clear] - D[clear])                # clearly pressing: the Kelvin–Voigt force itself
+    assert np.all(N <= np.maximum(E - D, 0.0) + NO_PULL_WIDTH * math.log(2.0) * E * (1 + 1e-15))
+    assert np.all(N[E > E_FLOOR] >= (E - D - 1e-15 * E)[E > E_FLOOR])   # softplus ≥ its argument
+    no_damping = np.array([contact_pressure(e, 0.0) for e in E])
+    touching = E > E_FLOOR
+    np.testing.assert_allclose(no_damping[touching], E[touching], rtol=1e-12, atol=0.0)
+    assert np.all(no_damping[touching] == E[touching])                                # in fact to the bit (the clamp's branch)
+
+
+def test_contact_pressure_numba_numpy_and_ufl_agree_in_value_and_slope():
+    from fem_rod.forms.contact_pressure import contact_pressure as ufl_pressure
+    from fem_rod.physics.contact_pressure import contact_pressure, contact_pressure_array, contact_pressure_slopes
+
+    E, D = _pressure_points()
+    array = contact_pressure_array(E, D)
+    for e, d, from_array in zip(E, D, array):
+        h = 1e-20 * e if e > 0 else 1e-30     # a complex step small against the scale of (E, D)
+        value, d_elastic, d_damping = contact_pressure_slopes(e, d)
+        assert value == pytest.approx(contact_pressure(e, d), rel=1e-15, abs=0.0)
+        assert from_array == pytest.approx(value, rel=1e-12, abs=0.0)
+        # the complex step of the complex-safe kernel (what the box rows use) meets the analytic slopes
+        scale = abs(d_elastic) + abs(d_damping) + 1.0
+        assert contact_pressure(complex(e, h), d).imag / h == pytest.approx(d_elastic, rel=1e-12, abs=1e-14 * scale)
+        assert contact_pressure(e, complex(d, h)).imag / h == pytest.approx(d_damping, rel=1e-12, abs=1e-14 * scale)
+        ev, dv = ufl.variable(ufl.as_ufl(float(e))), ufl.variable(ufl.as_ufl(float(d)))
+        n = ufl_pressure(ev, dv)
+        slopes = [evaluate(apply_derivatives(ufl.diff(n, variable))) for variable in (ev, dv)]
+        assert np.all(np.isfinite(slopes))
+        assert evaluate(n) == pytest.approx(value, rel=1e-14, abs=1e-300)
+        np.testing.assert_allclose(slopes, [d_elastic, d_damping], rtol=1e-12, atol=1e-14 * scale)
+    # Euler's relation of a degree-1 homogeneous function, and the slopes' bounds
+    for e, d in zip(E, D):
+        value, d_elastic, d_damping = contact_pressure_slopes(e, d)
+        assert e * d_elastic + d * d_damping == pytest.approx(value, rel=1e-12, abs=1e-12 * e)
+        assert -1.0 <= d_damping <= 0.0
