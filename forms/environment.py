@@ -31,6 +31,7 @@ from typing import Any
 import ufl
 
 from fem_rod.forms import quaternion as quat
+from fem_rod.forms.contact_pressure import contact_pressure
 from fem_rod.forms.laws import forward_backward_switch
 from fem_rod.forms.obstacles import obstacle_force
 
@@ -124,7 +125,7 @@ def ground_loads(r, v, omega, tau, e, c: EnvironmentCoefficients, dim: int):
         nu = ufl.as_vector((-gradient[0], -gradient[1], 1.0)) / root
         gap = (r[2] - h) / root
         depth = -gap / c.smoothing
-        normal_force = e * (c.stiffness * (c.smoothing * softplus(depth)) - c.damping * logistic(depth) * ufl.dot(v, nu))
+        normal_force = e * contact_pressure(c.stiffness * (c.smoothing * softplus(depth)), c.damping * logistic(depth) * ufl.dot(v, nu))
         contact, carried = c.contact, 1.0 - c.contact
         scale = contact * kappa2 * normal_force * c.inverse_gravity + carried * carried_scale
         force = (gravity_in_plane + contact * (normal_force * nu - c.gravity * (c.slope_cos * K_AXIS))

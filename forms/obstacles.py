@@ -8,7 +8,8 @@ vertex rule of the environment term the slot values are exact at the nodes. ``K`
 (``OBSTACLE_SLOTS``), so one compiled form serves every obstacle scene of a dimension.
 
 :func:`obstacle_force` is ``e Σ_slots (p ν + f)``, term by term as the numba kernel, the
-softplus and logistic clamped at ``±X_CUT`` the same way. Pure UFL: no mesh, no PETSc.
+softplus and logistic clamped at ``±X_CUT`` the same way, the pressure made non-negative by
+:func:`fem_rod.forms.contact_pressure.contact_pressure`. Pure UFL: no mesh, no PETSc.
 """
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import ufl
+
+from fem_rod.forms.contact_pressure import contact_pressure
 
 X_CUT = 40.0            # fem_rod.physics.obstacles.X_CUT
 OBSTACLE_SLOTS = 4
@@ -59,7 +62,7 @@ def slot_force(r, v, c: ObstacleCoefficients, slot: int):
     phi, sigma = _clamped_softplus_and_logistic(-gap / c.smoothing)
     elastic = c.stiffness * c.smoothing * phi
     approach = ufl.dot(normal, v)
-    pressure = elastic - c.damping * approach * sigma
+    pressure = contact_pressure(elastic, c.damping * approach * sigma)
     slip = v - approach * normal
     drag = field(R_FRICTION) * elastic / ufl.sqrt(ufl.dot(slip, slip) + c.eps_v ** 2)
     return pressure * normal - drag * slip

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import ufl
 from scipy.interpolate import RectBivariateSpline
+from scipy.special import expit
 
 from fem_rod.forms import environment as uenv
 from fem_rod.physics import environment as law
@@ -134,6 +135,36 @@ def test_without_an_environment_the_parameters_switch_everything_off():
     force, couple = law.environment_loads_at_nodes(np.ones((3, 3)), np.ones((3, 3)), np.ones((3, 3)),
                                                    np.eye(3), np.ones(3), par, program)
     assert not force.any() and not couple.any()
+
+
+@pytest.mark.parametrize("damping", [0.0, None, 2000.0])   # none, the default 2 sqrt(k), ten times more
+def test_the_contact_normal_force_never_pulls_and_is_the_spring_without_damping(damping):
+    """docs/environment.md §2: N = e N(k p, c w ḋ) ≥ 0 over gaps from deep contact to far above and gap
+    rates from fast approach to fast separation; without damping N = e k p to the bit."""
+    contact = {} if damping is None else {"damping": damping}
+    scene = scene_of(3, {"gravity": 4.0, "contact": contact})
+    par, program = law.environment_parameters(scene)
+    k, c, delta = par[law.EP_STIFFNESS], par[law.EP_DAMPING], par[law.EP_SMOOTHING]
+    gaps, rates = np.meshgrid(np.concatenate([-np.geomspace(1e-1, 1e-6, 11), [0.0], np.geomspace(1e-6, 0.1, 11)]),
+                              np.concatenate([-np.geomspace(30.0, 1e-4, 9), [0.0], np.geomspace(1e-4, 30.0, 9)]))
+    n = gaps.size
+    r = np.column_stack([np.full(n, 0.5), np.zeros(n), gaps.ravel()])
+    v = np.column_stack([np.zeros(n), np.zeros(n), rates.ravel()])
+    tau = np.tile([1.0, 0.0, 0.0], (n, 1))
+    stretch = np.full(n, 1.02)
+    force, _ = law.environment_loads_at_nodes(r, v, np.zeros((n, 3)), tau, stretch, par, program)
+    normal = force[:, 2] + par[law.EP_GRAVITY]     # flat ground: ν = k, the slip is normal (no friction)
+    assert np.all(force[:, :2] == 0.0)
+    assert normal.min() >= 0.0
+    elastic = stretch * k * delta * np.logaddexp(0.0, -gaps.ravel() / delta)
+    if c == 0.0:
+        np.testing.assert_allclose(normal, elastic, rtol=1e-12, atol=1e-12 * par[law.EP_GRAVITY])
+    else:
+        leaving = (rates.ravel() > 0) & (gaps.ravel() < -1e-3)
+        kelvin_voigt = elastic - stretch * c * rates.ravel() * expit(-gaps.ravel() / delta)
+        assert kelvin_voigt[leaving].min() < -10 * par[law.EP_GRAVITY]   # the old law pulled hard here
+        pressing = kelvin_voigt > 0.8 * elastic
+        np.testing.assert_allclose(normal[pressing], kelvin_voigt[pressing], rtol=1e-12, atol=1e-12)
 
 
 def test_the_carried_flat_ground_is_the_papers_friction_for_in_plane_tangents():

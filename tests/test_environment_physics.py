@@ -5,7 +5,8 @@
 * static friction: holds below the static angle, slides above it;
 * resistive-force drag: a rigid rod under a uniform force reaches V = F/C_t along, F/C_n
   across, and drifts at atan((C_t/C_n) tan ψ) from its axis at an angle ψ;
-* unilateral contact (3D): a rod thrown up leaves the ground and lands after 2 v0/g; friction
+* unilateral contact (3D): a rod thrown up leaves the ground (its normal force never negative) and
+  lands after 2 v0/g; friction
   follows the actual normal force (an extra load presses it down);
 * contact at the surface (3D): a rod sliding sideways ends rolling at v0/(1 + J/(m a²)); without
   rolling it stops after v0²/(2 μ g).
@@ -141,6 +142,8 @@ def test_a_rod_thrown_up_leaves_the_ground_and_lands_after_two_v0_over_g(solver)
     assert t_land == pytest.approx(2 * v0 / GRAVITY, rel=2e-3)
     in_flight = (traj.t > 0.02) & (traj.t < 2 * v0 / GRAVITY - 0.02)
     assert np.abs(traj["F"][in_flight]).max() < 1e-6   # no contact force while airborne
+    # the contact never pulls, also at lift-off (the Kelvin–Voigt force went down to -9.9 g~ per length)
+    assert traj["F"][:, :, 2].min() >= -1e-12
 
 
 @pytest.mark.parametrize("solver", SOLVERS)

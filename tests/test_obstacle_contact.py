@@ -1,5 +1,5 @@
 """Rigid obstacles in the solvers (issue 12 §3, §5): wall impact (elastic: the energy the scheme loses
-shrinks at its order; with contact damping the restitution of the spring–dashpot formula), the capstan
+shrinks at its order; with contact damping the restitution of the spring–dashpot that cannot pull), the capstan
 relation T1/T2 = exp(μθ), the run's contact observables, the checks before the solve and the overrides."""
 from __future__ import annotations
 
@@ -35,6 +35,43 @@ def _wall_impact(damping: float, dt: float, smoothing: float, solver: str = "box
     return -velocity[-1] / -1.0, WALL_Y + ROD_RADIUS - height.min(), result
 
 
+def _restitution_and_contact_time(damping: float, smoothing: float, gap0: float, t_end: float):
+    """The oracle: the 1-DOF contact ODE of the rod's centre, g'' = N(k δ φ(-g/δ), c_o σ(-g/δ) g') (unit mass,
+    no stretch: a rigid translation), from gap ``g0`` at g' = -1, by scipy's DOP853 at rtol 1e-11 within 50 δ
+    of the wall (beyond, the force is below k δ e^-50: free flight); the restitution g'(t_end) and the time
+    with g < TOUCH δ (the observable's contact)."""
+    from scipy.integrate import solve_ivp
+
+    from fem_rod.observables.obstacles import TOUCH
+    from fem_rod.physics.contact_pressure import contact_pressure
+
+    reach = 50.0 * smoothing
+
+    def rhs(t, y):
+        x = -y[0] / smoothing
+        softplus = max(x, 0.0) + math.log1p(math.exp(-abs(x)))
+        logistic = 0.5 * (1.0 + math.tanh(0.5 * x))
+        return [y[1], contact_pressure(1e4 * smoothing * softplus, damping * logistic * y[1])]
+
+    def leaves(t, y):
+        return y[0] - reach
+    leaves.terminal, leaves.direction = True, 1.0
+
+    arrival = (gap0 - reach) / 1.0
+    solution = solve_ivp(rhs, (arrival, t_end), [reach, -1.0], method="DOP853", rtol=1e-11, atol=1e-13,
+                         max_step=1e-4, events=leaves, dense_output=True)
+    t = np.linspace(arrival, solution.t[-1], 100001)
+    return solution.y[1, -1], np.count_nonzero(solution.sol(t)[0] < TOUCH * smoothing) * (t[1] - t[0])
+
+
+def no_tension_kelvin_voigt_restitution(zeta: float) -> float:
+    """e of m x'' + c x' + k x = 0 while k x + c x' > 0 (the contact lets go when its force reaches zero, before
+    the spring is relaxed), ζ < 1/√2: it leaves at ω_d t = π - atan(2ζ sqrt(1 - ζ²)/(1 - 2ζ²)) at the speed
+    v0 exp(-ζ ω0 t) (Schwager & Pöschel, Granular Matter 9 (2007) 465)."""
+    root = math.sqrt(1.0 - zeta ** 2)
+    return math.exp(-zeta / root * (math.pi - math.atan(2.0 * zeta * root / (1.0 - 2.0 * zeta ** 2))))
+
+
 def test_elastic_wall_impact_loses_energy_only_at_the_schemes_order():
     """α = 0, no contact damping: the continuous bounce is perfectly elastic; BDF2's numerical
     dissipation over the contact shrinks as Δt³ (measured 1 - e = 6.3e-4, 8.2e-5, 1.0e-5 at
@@ -56,17 +93,21 @@ def test_elastic_wall_impact_loses_energy_only_at_the_schemes_order():
 
 
 @pytest.mark.parametrize("damping", [20.0, 60.0])
-def test_damped_wall_impact_restitution_matches_the_spring_dashpot(damping):
+def test_damped_wall_impact_restitution_matches_the_contact_ode(damping):
+    """The pressure cannot pull (docs/obstacles.md §2): the rod leaves when the spring–dashpot force reaches
+    zero, faster than the linear spring–dashpot's exp(-πζ/sqrt(1 - ζ²)) (0.729, 0.372 at ζ = 0.1, 0.3)."""
     zeta = damping / (2.0 * math.sqrt(1e4))
-    expected = math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta ** 2))
     e, _, result = _wall_impact(damping, 5e-4, 1e-4)
-    assert e == pytest.approx(expected, rel=0.01)      # measured: 0.04 % at ζ = 0.1, 0.25 % at ζ = 0.3
+    gap0 = result.trajectory["r"][0, :, 1].mean() - WALL_Y - ROD_RADIUS
+    expected, contact_time = _restitution_and_contact_time(damping, 1e-4, gap0, result.trajectory.t[-1])
+    # the oracle's limit δ, η → 0 is the no-tension Kelvin–Voigt contact's closed form (ODE: -0.014 %, +0.007 %)
+    assert expected == pytest.approx(no_tension_kelvin_voigt_restitution(zeta), rel=1e-3)
+    assert e == pytest.approx(expected, rel=0.01)      # measured: 0.04 % at ζ = 0.1, 0.14 % at ζ = 0.3
     contacts = obstacle_contacts(result.scene, result.trajectory, at_cells=True)
     assert contacts["count"] == 1 and contacts["touched"] == 1
     contact = contacts["contacts"][0]
     assert contact["obstacle"] == "walls[0] through [0, -0.1]"
-    contact_time = math.pi / (math.sqrt(1e4) * math.sqrt(1.0 - zeta ** 2))
-    assert contact["time_in_contact"] == pytest.approx(contact_time, rel=0.03)
+    assert contact["time_in_contact"] == pytest.approx(contact_time, rel=0.03)   # measured -0.1 %, +0.9 %
     assert contacts["fraction_in_contact"] == pytest.approx(contact_time / result.trajectory.t[-1], rel=0.03)
     assert contact["peak_friction_force"] == 0.0 and contact["peak_force"] > 0.5 * 1e4 * 0.01 * math.exp(-zeta)
 
@@ -188,10 +229,10 @@ def test_run_json_reports_contacts_and_vtk_writes_the_obstacles(tmp_path, capsys
 @pytest.mark.compat
 @needs_dolfinx
 def test_fem_wall_impact_matches_the_box_and_the_formula():
-    zeta = 20.0 / (2.0 * math.sqrt(1e4))
-    expected = math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta ** 2))
     e_box, _, _ = _wall_impact(20.0, 5e-4, 1e-4, "box")
     e_fem, _, result = _wall_impact(20.0, 5e-4, 1e-4, "fem")
+    gap0 = result.trajectory["r"][0, :, 1].mean() - WALL_Y - ROD_RADIUS
+    expected, _ = _restitution_and_contact_time(20.0, 1e-4, gap0, result.trajectory.t[-1])
     assert e_fem == pytest.approx(expected, rel=0.01)
     assert e_fem == pytest.approx(e_box, rel=1e-6)      # a rigid translation: both solvers see one contact
     contacts = obstacle_contacts(result.scene, result.trajectory)

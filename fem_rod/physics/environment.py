@@ -5,7 +5,8 @@ ground frame) at one material point, from its position ``r``, velocity ``V``, an
 velocity ``ω``, material frame ``(τ, n, b)`` and stretch ``e = 1 + ε``:
 
 * the ground (§2–§3): the normal load (carried, ``μ_n W = e κ2 cos φ``, or unilateral
-  contact ``N ν`` with ``N = e (k p - c w ḋ)``), gravity (its in-plane part when the ground
+  contact ``N ν`` with ``N = e N(k p, c w ḋ) ≈ e max(k p - c w ḋ, 0)``, which cannot pull:
+  :mod:`fem_rod.physics.contact_pressure`), gravity (its in-plane part when the ground
   carries the body, all of it with contact), friction on the tangent plane with the
   position-dependent ``κ2``, ``κ_f``, ``κ_b`` (:mod:`fem_rod.physics.fields`), the static
   factor ``S(U)``, the plane's support ``-e c V_z k`` (3D, carried), and with rolling the
@@ -28,6 +29,7 @@ import numba
 import numpy as np
 
 from fem_rod.physics import fields as F
+from fem_rod.physics.contact_pressure import contact_pressure
 from fem_rod.physics.friction import forward_backward_switch
 from fem_rod.physics.obstacles import obstacle_loads
 
@@ -100,7 +102,7 @@ def ground_loads(r, v, omega, tau, e, par, fields, out):
         penetration = delta * softplus(depth)
         indicator = logistic(depth)
         gap_rate = v[0] * nu_x + v[1] * nu_y + v[2] * nu_z
-        normal_force = e * (par[EP_STIFFNESS] * penetration - par[EP_DAMPING] * indicator * gap_rate)
+        normal_force = e * contact_pressure(par[EP_STIFFNESS] * penetration, par[EP_DAMPING] * indicator * gap_rate)
         fx += normal_force * nu_x
         fy += normal_force * nu_y
         fz += normal_force * nu_z

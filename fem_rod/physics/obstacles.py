@@ -3,12 +3,13 @@
 The one law. For obstacle ``j`` (record layout of :mod:`fem_rod.scene.obstacles`) and an axis
 point ``r`` moving at ``V``, with the gap ``g = d_j(r) - a`` and the outward normal ``ν``::
 
-    p   = k δ φ(-g/δ) + c_o (-ν·V) σ(-g/δ)               normal force per stretched length
+    p   = N(k δ φ(-g/δ), c_o (ν·V) σ(-g/δ))              normal force per stretched length, ≥ 0
     f   = -μ_j k δ φ(-g/δ) w / sqrt(|w|² + ε_o²),  w = V - (ν·V) ν     contact friction
     F_o = p ν + f
 
 ``φ`` the softplus, ``σ = φ'`` the logistic, both clamped at ``±X_CUT`` (exactly zero force
-beyond the contact range ``g > X_CUT δ``). The law parameters are one vector
+beyond the contact range ``g > X_CUT δ``); ``N(E, D) ≈ max(E - D, 0)`` the spring–dashpot pressure that
+cannot pull (:mod:`fem_rod.physics.contact_pressure`). The law parameters are one vector
 (``L_STIFFNESS … L_RADIUS``).
 
 Implementations: :func:`contact_force` (numba, one obstacle, complex-step safe), called by
@@ -31,6 +32,7 @@ import numba
 import numpy as np
 from scipy.special import spence
 
+from fem_rod.physics.contact_pressure import contact_pressure, contact_pressure_array
 from fem_rod.scene.obstacles import (N_RECORD, PEG, R_FRICTION, R_KIND, R_NX, R_NY, R_NZ, R_RADIUS, R_X, R_Y,
                                      R_Z, WALL, ObstacleSet, Obstacles, expand)
 
@@ -89,7 +91,7 @@ def contact_force(rx, ry, rz, vx, vy, vz, record, law):
     phi, sigma = softplus_and_logistic(x)
     elastic = law[L_STIFFNESS] * delta * phi
     approach = nx * vx + ny * vy + nz * vz
-    pressure = elastic - law[L_DAMPING] * approach * sigma
+    pressure = contact_pressure(elastic, law[L_DAMPING] * approach * sigma)
     wx, wy, wz = vx - approach * nx, vy - approach * ny, vz - approach * nz
     slip = np.sqrt(wx * wx + wy * wy + wz * wz + law[L_EPS] * law[L_EPS])
     drag = record[R_FRICTION] * elastic / slip
@@ -202,7 +204,7 @@ def pair_forces(records: np.ndarray, r: np.ndarray, V: np.ndarray, nodes: np.nda
     x = -gap / delta
     elastic = law[L_STIFFNESS] * delta * _softplus(x)
     approach = np.einsum("ij,ij->i", normal, velocity)
-    pressure = elastic - law[L_DAMPING] * approach * _logistic(x)
+    pressure = contact_pressure_array(elastic, law[L_DAMPING] * approach * _logistic(x))
     slip_velocity = velocity - approach[:, None] * normal
     slip = np.sqrt(np.einsum("ij,ij->i", slip_velocity, slip_velocity) + law[L_EPS] ** 2)
     friction = -(rec[:, R_FRICTION] * elastic / slip)[:, None] * slip_velocity
