@@ -138,6 +138,39 @@ def test_numba_and_numpy_laws_agree_pointwise():
     assert np.count_nonzero(pairs.gap < 0) > 10 and np.count_nonzero(np.abs(pairs.total).sum(1) == 0) > 5
 
 
+def test_the_pressure_never_pulls_and_numba_numpy_and_ufl_agree_when_leaving_fast():
+    """docs/obstacles.md §2: p = N(E, D) ≥ 0 also where the Kelvin–Voigt E - D is negative (velocities up to a
+    few c_o-scales: fast approach and fast separation); the UFL twin (forms/obstacles.py) meets the kernel."""
+    import ufl
+
+    from fem_rod.forms import obstacles as uobs
+    from fem_rod.physics.obstacles import _logistic, _softplus
+
+    obstacle_set = expand(_scene_set())
+    law = _law()
+    r, V, obstacles = _random_pairs(obstacle_set, count=40, seed=4)
+    V = V * 100.0          # |V| ~ 10: D = c_o σ ġ up to a few E
+    pairs = pair_forces(obstacle_set.records, r, V, np.arange(len(r)), obstacles, law)
+    normal = pairs.normal_force
+    gap, nu = law_module.pair_gaps(obstacle_set.records[obstacles], r, ROD_RADIUS)
+    pressure = np.einsum("ij,ij->i", normal, nu)
+    x = -gap / law[2]
+    kelvin_voigt = law[0] * law[2] * _softplus(x) - law[1] * np.einsum("ij,ij->i", nu, V) * _logistic(x)
+    inside = x > -X_CUT
+    assert np.count_nonzero(kelvin_voigt[inside] < 0) > 3 and np.count_nonzero(kelvin_voigt[inside] > 0) > 3
+    assert pressure.min() >= 0.0
+    constants = [ufl.as_ufl(float(value)) for value in law]     # k, c_o, δ, ε_o, a
+    for i in range(len(r)):
+        expected = contact_force(*r[i], *V[i], obstacle_set.records[obstacles[i]], law)
+        assert np.allclose(pairs.total[i], expected, rtol=1e-12, atol=1e-14 * law[0] * law[2])
+        record = obstacle_set.records[obstacles[i]]
+        slots = ufl.as_vector([float(record[j]) for j in range(uobs.RECORD)])
+        f = uobs.slot_force(ufl.as_vector([float(a) for a in r[i]]), ufl.as_vector([float(a) for a in V[i]]),
+                            uobs.ObstacleCoefficients(*constants, slots), 0)
+        np.testing.assert_allclose([float(f[k](())) for k in range(3)], expected, rtol=1e-11,
+                                   atol=1e-12 * law[0] * law[2])
+
+
 def test_normal_force_is_minus_the_gradient_of_the_potential():
     obstacle_set = expand(_scene_set())
     law = _law()
