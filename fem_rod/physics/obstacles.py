@@ -13,10 +13,11 @@ cannot pull (:mod:`fem_rod.physics.contact_pressure`). The law parameters are on
 (``L_STIFFNESS … L_RADIUS``).
 
 Implementations: :func:`contact_force` (numba, one obstacle, complex-step safe), called by
-:func:`obstacle_loads` from the environment's law (:mod:`fem_rod.physics.environment`), which
-the box rows differentiate by complex step (:func:`force_and_slopes` is that derivative for one
-point, checked against finite differences in the tests); :func:`pair_forces` (numpy over
-(node, obstacle) pairs: sampling, observables, the energy budget) and the UFL twin
+:func:`obstacle_loads` from the environment's law (:mod:`fem_rod.physics.environment`) and by
+:meth:`ObstacleIndex.summed_force` (the sampled force); its analytic slopes
+:func:`contact_force_slopes` / :func:`obstacle_force_slopes` (the planar box rows; checked against
+:func:`force_and_slopes`, the complex step, and finite differences in the tests); :func:`pair_forces`
+(numpy over (node, obstacle) pairs: observables, the energy budget) and the UFL twin
 :mod:`fem_rod.forms.obstacles`. ``tests/test_obstacles.py`` checks them pointwise.
 
 The spatial index :class:`ObstacleIndex` (``scipy.spatial.cKDTree`` on the peg centres)
@@ -32,7 +33,7 @@ import numba
 import numpy as np
 from scipy.special import spence
 
-from fem_rod.physics.contact_pressure import contact_pressure, contact_pressure_array
+from fem_rod.physics.contact_pressure import contact_pressure, contact_pressure_array, contact_pressure_slopes
 from fem_rod.scene.obstacles import (N_RECORD, PEG, R_FRICTION, R_KIND, R_NX, R_NY, R_NZ, R_RADIUS, R_X, R_Y,
                                      R_Z, WALL, ObstacleSet, Obstacles, expand)
 
@@ -148,8 +149,9 @@ def clearly_out_of_range(rx, ry, rz, data, start, law):
 @numba.njit(cache=True)
 def pressure_and_slopes(elastic, damping_term):
     """(N, ∂N/∂E, ∂N/∂D): the normal pressure of :func:`contact_force` from its elastic part ``E = k δ φ``
-    and dashpot part ``D = c_o σ (ν·V)`` (real), the one place the slopes' chain rule reads the pressure law."""
-    return elastic - damping_term, 1.0, -1.0
+    and dashpot part ``D = c_o σ (ν·V)`` (real; :func:`fem_rod.physics.contact_pressure.contact_pressure_slopes`),
+    the one place the slopes' chain rule reads the pressure law."""
+    return contact_pressure_slopes(elastic, damping_term)
 
 
 @numba.njit(cache=True)
@@ -528,5 +530,6 @@ def nodal_force(pairs: PairForces, n_nodes: int) -> np.ndarray:
     return force
 
 
-__all__ = ["ObstacleIndex", "obstacle_loads", "packed_data", "PairForces", "contact_force", "force_and_slopes", "law_parameters", "pair_forces",
+__all__ = ["ObstacleIndex", "obstacle_loads", "packed_data", "PairForces", "contact_force", "force_and_slopes",
+           "contact_force_slopes", "obstacle_force_slopes", "obstacle_force_sum", "law_parameters", "pair_forces",
            "obstacle_force", "nodal_force", "obstacle_index", "sampled_force", "softplus_integral", "contact_range", "X_CUT", "N_RECORD", "WALL"]

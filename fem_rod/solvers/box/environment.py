@@ -9,10 +9,12 @@ of the step, ``ṙ = c0 r + h_r``:
     r_c = (R(ū) V̄ - h̄_r)/c0,
 
 ``h̄_r`` the history part of the chain midpoints of the past levels (column
-``CELL_R_HISTORY`` of the cell data, :meth:`BoxEnvironment.cell_data`). Derivatives by
-complex step through the law (exact to round-off): :func:`planar_cell_loads` by the six
-cell means of the planar rows, :func:`spatial_cell_loads` inside the 3D rows' cell
-function, whose complex step covers it.
+``CELL_R_HISTORY`` of the cell data, :meth:`BoxEnvironment.cell_data`). The planar rows call
+:func:`planar_cell_terms`: a uniform law (:func:`planar_is_uniform`) with analytic slopes
+(:func:`planar_uniform_terms`), the obstacles' analytic slopes by the chain rule
+(:func:`planar_obstacle_terms`), any other law by complex step through :func:`planar_cell_loads`
+(exact to round-off); :func:`spatial_cell_loads` sits inside the 3D rows' cell function, whose
+complex step covers it.
 """
 from __future__ import annotations
 

@@ -1,16 +1,16 @@
-"""The obstacles' candidate lists of the box cells, kept over several steps (docs/obstacles.md §5–§6).
+"""The obstacles' candidate lists of the box cells, refreshed before each step (docs/obstacles.md §5–§6).
 
-Each cell gets the obstacles that can come into contact range while the list is kept: the pegs
-whose surface is within ``a + g_cut + h/2 + margin`` of the cell's midpoint (in the accepted
-state the list was built from; ``h`` the cell's length), and every wall, in the order of their
-indices (so a list kept or rebuilt sums the same terms in the same order: the same bits). The
-``margin`` is ``KEPT_STEPS`` times what a node may move in one step. Before a step the list is
-kept while the cells have moved since it was built by less than the margin minus that step's
-motion, else rebuilt. They are obstacle indices in extra columns of the cell data (a negative
-index ends a list), read by :func:`fem_rod.physics.obstacles.obstacle_loads` in the environment's
-law. After the step :meth:`BoxObstacles.missed` says whether a cell came into contact range of an
-obstacle that was not among its candidates (the step is then refused and taken again, shorter,
-with a fresh list).
+Before a step, each cell gets the obstacles that can come into contact range within it: the
+pegs whose surface is within ``a + g_cut + h/2 + margin`` of the cell's midpoint (from the last
+accepted state; ``h`` the cell's length, ``margin`` what a node may move in the step), and every
+wall, in the order of their indices (so the same terms are summed in the same order whichever
+list they come from). They are pruned in numba (:func:`step_candidates`) from a kept list that the
+tree built with ``KEPT_STEPS`` times the margin; the kept list serves while the cells moved less
+than its margin minus the step's. They are obstacle indices in extra columns of the cell data (a
+negative index ends a list), read by :func:`fem_rod.physics.obstacles.obstacle_loads` in the
+environment's law and by the rows' analytic obstacle terms. After the step
+:meth:`BoxObstacles.missed` says whether a cell came into contact range of an obstacle that was
+not among its candidates (the step is then refused and taken again, shorter, with a fresh list).
 """
 from __future__ import annotations
 
