@@ -487,3 +487,33 @@ def test_cell_offset_scales_with_the_spacing():
         rows = np.unique(np.round(lattice.centres()[:, 1], 12))
         assert np.min(np.abs(rows)) == pytest.approx(math.sqrt(3) / 4 * a, rel=1e-12)
 
+
+
+def test_box_samples_the_obstacle_force_from_its_candidate_lists_as_the_tree_does():
+    """The box's sampled F takes the obstacles' part from its step lists (valid after the step's missed-obstacle
+    check); the tree's sum (sampled_force at the cell means) gives the same to round-off, also in contact."""
+    from pathlib import Path
+
+    from fem_rod.scene import load_scene
+    from fem_rod.simulation import RunStats, advance
+    from fem_rod.solvers import make_solver
+
+    scene = load_scene(Path(__file__).resolve().parents[1] / "demos" / "scenes" / "peg_array.toml", ["periods=1"])
+    rod = make_solver("box", scene)
+    stats = RunStats()
+    compared = touched = 0
+    for n in range(1, 41):
+        advance(rod, (n - 1) * scene.numerics.dt, n * scene.numerics.dt, 4, stats, False, "t")
+        level = rod._levels[0]
+        theta = level.y[:, 4]
+        velocity = level.y[:, 2, None] * np.column_stack([np.cos(theta), np.sin(theta), 0 * theta]) + \
+            level.y[:, 3, None] * np.column_stack([-np.sin(theta), np.cos(theta), 0 * theta])
+        from_lists = rod._sampled_obstacle_force(level, velocity)
+        if from_lists is None:
+            continue
+        from_tree = law_module.sampled_force(scene.environment.obstacles, scene.body.radius, rod.positions(level),
+                                             velocity, 1.0 + level.eps, at_cells=True)
+        np.testing.assert_allclose(from_lists, from_tree, rtol=1e-12, atol=1e-12 * (np.abs(from_tree).max() + 1e-300))
+        compared += 1
+        touched += bool(np.any(from_tree))
+    assert compared >= 35 and touched >= 5

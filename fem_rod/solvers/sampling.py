@@ -17,6 +17,7 @@ angular velocity, strain: global components at the nodes) and hands it to
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -44,6 +45,7 @@ class PrimalFields:
     omega: np.ndarray
     eps: np.ndarray         # (N,)
     at_cells: bool = False  # the solver takes position-dependent contact at cell means (box; docs/obstacles.md §6)
+    obstacle_force: Optional[np.ndarray] = None   # the obstacles' part of F (N, 3) if the solver has it, else computed
 
 
 def planar_frames(theta: np.ndarray) -> np.ndarray:
@@ -69,8 +71,9 @@ def environment_force(primal: PrimalFields, scene: Scene, static: bool = False) 
     force, _ = environment_loads_at_nodes(primal.r, velocity, primal.omega, primal.frames[:, 0], 1.0 + primal.eps,
                                           par, fields)
     if scene.environment.obstacles is not None:   # with the obstacles' contact forces (docs/obstacles.md §4)
-        force = force + sampled_force(scene.environment.obstacles, scene.body.radius, primal.r, velocity,
-                                      1.0 + primal.eps, primal.at_cells)
+        force = force + (primal.obstacle_force if primal.obstacle_force is not None and not static else
+                         sampled_force(scene.environment.obstacles, scene.body.radius, primal.r, velocity,
+                                       1.0 + primal.eps, primal.at_cells))
     return force - gravity_vector(scene)
 
 

@@ -59,7 +59,7 @@ def planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial,
     out[2] = loads[5]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def planar_is_uniform(env_par):
     """No field, no static factor: the planar law without its obstacles is the paper's friction (times
     e cos φ), a constant in-plane gravity and the linear drag (:func:`planar_uniform_terms`, analytic
@@ -68,7 +68,7 @@ def planar_is_uniform(env_par):
             and env_par[law.EP_STATIC_RATIO] == 1.0 and env_par[law.EP_CONTACT] == 0.0)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes):
     """The uniform planar law (:func:`planar_is_uniform`, obstacles aside) in the cell's frame into ``out``:
     ``e cos φ (F_τ, F_n)`` of the paper's friction (:func:`fem_rod.physics.friction.friction_and_slopes`),
@@ -109,7 +109,7 @@ def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par
             slopes[1, 3] -= env_par[law.EP_C_N]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out, slopes,
                           with_loads, with_slopes, work, jacobians):
     """Add the obstacles' part of (f·τ, f·n) to ``out`` (``with_loads``) and of its ∂/∂u to ``slopes`` (3, 6;
@@ -164,16 +164,25 @@ def planar_cell_terms(u, strain_history, angle_history, compliance, alpha_axial,
                       slopes, with_slopes, work, loads, jacobians):
     """The environment's (f·τ, f·n, q·k) at the cell means ``u`` into ``out`` (3) and, with ``with_slopes``, its
     derivatives by ``u`` into ``slopes`` (3, 6): a uniform law (:func:`planar_is_uniform`) and the obstacles
-    analytic; any other law by :func:`planar_cell_loads`, differentiated by a complex step in each input it
-    reads (:data:`PLANAR_INPUTS`, the obstacles left out of the steps; the other columns stay 0).
-    ``work`` (4, ≥3), ``loads`` (6), ``jacobians`` (3, 6): real scratch."""
-    with_obstacles = env_par[law.EP_OBSTACLE_SLOTS] > 0.0
-    if planar_is_uniform(env_par):
-        planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes)
-        if with_obstacles:
-            planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
-                                  slopes, True, with_slopes, work, jacobians)
+    analytic, any other law by :func:`planar_general_terms`. ``work`` (4, ≥3), ``loads`` (6), ``jacobians``
+    (3, 6): real scratch."""
+    if not planar_is_uniform(env_par):
+        planar_general_terms(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell,
+                             out, slopes, with_slopes, work, loads, jacobians)
         return
+    planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes)
+    if env_par[law.EP_OBSTACLE_SLOTS] > 0.0:
+        planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out, slopes,
+                              True, with_slopes, work, jacobians)
+
+
+@numba.njit(cache=True)
+def planar_general_terms(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
+                         slopes, with_slopes, work, loads, jacobians):
+    """:func:`planar_cell_terms` of a law that is not uniform: :func:`planar_cell_loads`, differentiated by a
+    complex step in each input it reads (:data:`PLANAR_INPUTS`, the obstacles left out of the steps: their
+    slopes are analytic; the other columns stay 0)."""
+    with_obstacles = env_par[law.EP_OBSTACLE_SLOTS] > 0.0
     planar_cell_loads(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
                       work, loads)
     if not with_slopes:
@@ -182,7 +191,7 @@ def planar_cell_terms(u, strain_history, angle_history, compliance, alpha_axial,
         for j in range(6):
             slopes[i, j] = 0.0
     par = env_par
-    if with_obstacles:   # the complex steps leave the obstacles out: their slopes are analytic
+    if with_obstacles:
         par = env_par.copy()
         par[law.EP_OBSTACLE_SLOTS] = 0.0
     u_c = np.empty(6, np.complex128)

@@ -84,7 +84,7 @@ class BoxLevels:
         environment = self._environment
         if not environment.on:
             return ()
-        chains = [self._chain(current)] + ([self._chain(previous)] if previous is not None else [])
+        chains = [self._kept_chain(current)] + ([self._kept_chain(previous)] if previous is not None else [])
         cells = environment.cell_data(chains, coefficients, dt)
         if not self._obstacles.on:
             return environment.par, environment.fields, cells
@@ -100,7 +100,27 @@ class BoxLevels:
         """After a converged step: why it must be refused (a cell reached an obstacle it did not list), or ""."""
         if not self._obstacles.on:
             return ""
-        return self._obstacles.missed(self._chain(level)) or ""
+        return self._obstacles.missed(self._kept_chain(level)) or ""
+
+    def _sampled_obstacle_force(self, level, velocity: np.ndarray):
+        """The obstacles' part of the sampled force at the nodes from this step's candidate lists, or None (no
+        obstacles, or lists that may not cover the level: the sampling then asks the tree)."""
+        if not self._obstacles.on or self.static:
+            return None
+        return self._obstacles.sampled_force(self._kept_chain(level), velocity, 1.0 + level.eps)
+
+    def _kept_chain(self, level) -> np.ndarray:
+        """``self._chain(level)`` (read-only), kept for the newest levels: a step asks for it several times."""
+        kept = self.__dict__.setdefault("_chains", {})
+        entry = kept.get(id(level))
+        if entry is not None and entry[0] is level and entry[1] is level.y and entry[2] is level.eps \
+                and np.array_equal(entry[3], level.r_tail):
+            return entry[4]
+        chain = self._chain(level)
+        if len(kept) >= 4:
+            kept.clear()
+        kept[id(level)] = (level, level.y, level.eps, np.array(level.r_tail, copy=True), chain)
+        return chain
 
     def _model_parameters(self, scene, par: np.ndarray) -> None:
         """Parameters only one model has (none by default)."""
@@ -125,7 +145,7 @@ class BoxLevels:
         level = level or self._levels[0]
         if self.static:
             return self._static_positions(level)
-        return self._chain(level)
+        return self._kept_chain(level).copy()
 
     def _predictor(self, dt: float) -> np.ndarray:
         """Linear extrapolation of the last two levels to the new time (the newest level alone at first)."""

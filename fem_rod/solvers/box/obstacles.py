@@ -19,7 +19,8 @@ from typing import Optional
 import numba
 import numpy as np
 
-from fem_rod.physics.obstacles import _as3, contact_range, law_parameters, obstacle_index, pair_gaps
+from fem_rod.physics.obstacles import (_as3, cells_to_nodes, contact_range, law_parameters, obstacle_force_sum,
+                                       obstacle_index, packed_data, pair_gaps)
 from fem_rod.scene.obstacles import R_RADIUS, R_X, R_Y
 
 MARGIN_FLOOR = 0.02     # in L: the least margin, whatever the speeds
@@ -58,6 +59,16 @@ def step_candidates(kept, mid, half, records, n_pegs, reach, out):
     return width
 
 
+@numba.njit(cache=True)
+def cell_obstacle_forces(mid, velocity, stretch, data, columns, out):
+    """``out[k] = e_k Σ_j F_o,j`` at each cell's mean position and velocity, its candidates ``columns[k]``."""
+    force = np.empty(3)
+    for k in range(mid.shape[0]):
+        obstacle_force_sum(mid[k], velocity[k], data, columns[k], 0, columns.shape[1], force)
+        for i in range(3):
+            out[k, i] = stretch[k] * force[i]
+
+
 class BoxObstacles:
     """Index, law and per-step candidate columns of one box solver's obstacles (``on`` False without)."""
 
@@ -71,6 +82,7 @@ class BoxObstacles:
         self.law = law_parameters(obstacles, scene.body.radius)
         self.rod_radius = scene.body.radius
         self.g_cut = contact_range(self.law)
+        self._packed = packed_data(self.law, self.set.records)
         self._coarse: Optional[np.ndarray] = None      # the kept list and where it was built (mid, half, margin)
         self._coarse_at = None
         self._listed_at = None                         # this step's list: (mid, half, margin)
@@ -125,6 +137,21 @@ class BoxObstacles:
         """``cell * n_obstacles + obstacle`` of this step's candidates."""
         rows, slots = np.nonzero(self._columns >= 0)
         return rows * len(self.set.records) + self._columns[rows, slots].astype(np.int64)
+
+    def sampled_force(self, chain: np.ndarray, velocity: np.ndarray, stretch: np.ndarray) -> Optional[np.ndarray]:
+        """e Σ_j F_o,j per unstretched length at the nodes (N, 3), the law at the cell means and each node the
+        mean of its cells (:func:`fem_rod.physics.obstacles.sampled_force` with ``at_cells``), from this step's
+        candidates; None when they may not cover the chain (it moved more than their margin since)."""
+        if self._listed_at is None:
+            return None
+        mid = 0.5 * (chain[1:] + chain[:-1])
+        half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
+        if self._moved(mid, half, self._listed_at) > self._listed_at[2]:
+            return None
+        cells = np.empty_like(mid)
+        cell_obstacle_forces(mid, np.ascontiguousarray(0.5 * (velocity[1:] + velocity[:-1])),
+                             0.5 * (stretch[1:] + stretch[:-1]), self._packed, self._columns, cells)
+        return cells_to_nodes(cells)
 
     def missed(self, chain: np.ndarray) -> Optional[str]:
         """After a step: the first cell in contact range of an obstacle not among its candidates (a message), else None."""

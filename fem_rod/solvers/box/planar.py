@@ -296,5 +296,6 @@ class PlanarBoxSolver(BoxLevels):
             t=level.t, s=self.s, r=self.positions(level), frames=frames, V=velocity,
             T=y[:, T_TAN, None] * tangent + y[:, T_NOR, None] * normal, M=moment[:, None] * binormal,
             Omega=y[:, CURV, None] * binormal, Omega_dot=rate[:, CURV, None] * binormal,
-            omega=rate[:, THETA, None] * binormal, eps=level.eps.copy(), at_cells=True)
+            omega=rate[:, THETA, None] * binormal, eps=level.eps.copy(), at_cells=True,
+            obstacle_force=self._sampled_obstacle_force(level, velocity))
         return complete_sample(primal, self.scene, self.static, muscles if self.hooks is not None else None)
