@@ -131,11 +131,11 @@ def force_and_slopes(r, v, records, candidates, law, force, d_force_dr, d_force_
 
 
 @numba.njit(cache=True)
-def clearly_out_of_range(rx, ry, rz, data, start, law):
-    """True when the obstacle record at ``data[start:]`` is beyond the contact range of the axis point by
-    more than round-off (its force is exactly zero): a cheap real test before the law (complex-step safe:
-    the real parts decide, as in :func:`contact_force`)."""
-    reach = law[L_RADIUS] + X_CUT * law[L_SMOOTHING]
+def clearly_out_of_range(rx, ry, rz, data, start, law, slack=0.0):
+    """True when the obstacle record at ``data[start:]`` is beyond the contact range of the axis point (of
+    every point within ``slack`` of it) by more than round-off (its force is exactly zero): a cheap real test
+    before the law (complex-step safe: the real parts decide, as in :func:`contact_force`)."""
+    reach = law[L_RADIUS] + X_CUT * law[L_SMOOTHING] + slack
     if data[start + R_KIND] == PEG:
         dx = rx.real - data[start + R_X]
         dy = ry.real - data[start + R_Y]

@@ -22,7 +22,7 @@ import numba
 import numpy as np
 
 from fem_rod.physics import environment as law
-from fem_rod.physics.obstacles import obstacle_force_slopes, obstacle_force_sum
+from fem_rod.physics.obstacles import N_LAW, N_RECORD, clearly_out_of_range, obstacle_force_slopes, obstacle_force_sum
 from fem_rod.physics.friction import friction_and_slopes
 from fem_rod.physics.material import strain_from_tension, strain_slope
 from fem_rod.physics.rotations import C_matrix
@@ -76,7 +76,6 @@ def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par
     its analytic ∂/∂u into ``slopes`` (3, 6; 7 times cheaper than complex steps, checked against them in
     tests/test_environment_laws.py). The same law as :func:`planar_cell_loads` to round-off."""
     e = 1.0 + strain_from_tension(u[0], strain_history, compliance, alpha_axial, c0)
-    cos_t, sin_t = np.cos(u[4]), np.sin(u[4])
     out[0] = out[1] = out[2] = 0.0
     if with_slopes:
         for i in range(3):
@@ -87,10 +86,13 @@ def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par
         f_t, f_n, dtt, dtn, dnt, dnn = friction_and_slopes(u[2], u[3], env_par[law.EP_KAPPA2], env_par[law.EP_KF],
                                                            env_par[law.EP_KB], env_par[law.EP_EPSV])
         # gravity's in-plane part G = -g sin φ û in the local axes: (G·τ, G·n), ∂/∂θ = (G·n, -G·τ)
-        gx = -env_par[law.EP_GRAVITY] * env_par[law.EP_SLOPE_SIN] * env_par[law.EP_UP_X]
-        gy = -env_par[law.EP_GRAVITY] * env_par[law.EP_SLOPE_SIN] * env_par[law.EP_UP_Y]
-        g_t = gx * cos_t + gy * sin_t
-        g_n = -gx * sin_t + gy * cos_t
+        g_t = g_n = 0.0
+        if env_par[law.EP_SLOPE_SIN] != 0.0:
+            cos_t, sin_t = np.cos(u[4]), np.sin(u[4])
+            gx = -env_par[law.EP_GRAVITY] * env_par[law.EP_SLOPE_SIN] * env_par[law.EP_UP_X]
+            gy = -env_par[law.EP_GRAVITY] * env_par[law.EP_SLOPE_SIN] * env_par[law.EP_UP_Y]
+            g_t = gx * cos_t + gy * sin_t
+            g_n = -gx * sin_t + gy * cos_t
         out[0] += e * load * f_t + g_t
         out[1] += e * load * f_n + g_n
         if with_slopes:
@@ -110,6 +112,23 @@ def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par
 
 
 @numba.njit(cache=True)
+def no_candidate_near(cell, data, n_slots, c0, slack):
+    """True when each candidate of the cell (columns from ``CELL_FREE``) is clearly out of range of every
+    point within ``slack`` of ``-h̄_r/c0`` (:func:`fem_rod.physics.obstacles.clearly_out_of_range`)."""
+    law_vector = data[:N_LAW]
+    cx = -cell[law.CELL_R_HISTORY] / c0
+    cy = -cell[law.CELL_R_HISTORY + 1] / c0
+    cz = -cell[law.CELL_R_HISTORY + 2] / c0
+    for slot in range(n_slots):
+        j = int(cell[law.CELL_FREE + slot])
+        if j < 0:
+            break
+        if not clearly_out_of_range(cx, cy, cz, data, N_LAW + j * N_RECORD, law_vector, slack):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
 def planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out, slopes,
                           with_loads, with_slopes, work, jacobians):
     """Add the obstacles' part of (f·τ, f·n) to ``out`` (``with_loads``) and of its ∂/∂u to ``slopes`` (3, 6;
@@ -118,7 +137,14 @@ def planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_pa
     Their load is ``e G(r, V)`` in the cell's mean frame, ``G = Σ_j F_o,j``
     (:func:`fem_rod.physics.obstacles.obstacle_force_slopes`), with ``V = V_τ τ + V_n n`` and the
     BDF position ``r = (V - h̄_r)/c0``: ``dG = (∂G/∂r / c0 + ∂G/∂V) dV``, ``∂V/∂V_τ = τ``, ``∂V/∂V_n = n``,
-    ``∂V/∂θ = k × V``, ``∂τ/∂θ = n``, ``∂n/∂θ = -τ``, ``∂e/∂T_τ`` the strain's slope."""
+    ``∂V/∂θ = k × V``, ``∂τ/∂θ = n``, ``∂n/∂θ = -τ``, ``∂e/∂T_τ`` the strain's slope.
+
+    Nothing when every candidate is clearly out of range of the whole disc ``|r + h̄_r/c0| ≤ |V|/c0`` that
+    ``r`` fills whatever ``θ`` (most cells most of the time: no frame, no law)."""
+    data = fields[int(env_par[law.EP_OBSTACLES]):]
+    slots = int(env_par[law.EP_OBSTACLE_SLOTS])
+    if no_candidate_near(cell, data, slots, c0, np.sqrt(u[2] * u[2] + u[3] * u[3]) / c0):
+        return
     e = 1.0 + strain_from_tension(u[0], strain_history, compliance, alpha_axial, c0)
     cos_t, sin_t = np.cos(u[4]), np.sin(u[4])
     vx = u[2] * cos_t - u[3] * sin_t
@@ -127,8 +153,6 @@ def planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_pa
     v[0], v[1], v[2] = vx, vy, 0.0
     for i in range(3):
         r[i] = (v[i] - cell[law.CELL_R_HISTORY + i]) / c0
-    data = fields[int(env_par[law.EP_OBSTACLES]):]
-    slots = int(env_par[law.EP_OBSTACLE_SLOTS])
     if not with_slopes:
         obstacle_force_sum(r, v, data, cell, law.CELL_FREE, slots, force)
     else:
