@@ -169,7 +169,7 @@ def test_run_json_reports_contacts_and_vtk_writes_the_obstacles(tmp_path, capsys
     assert main(["run", str(SCENES / "peg_array.toml"), "--periods", "2", "--json", "--out", str(out), "--vtk"]) == 0
     data = json.loads(capsys.readouterr().out)
     contacts = data["obstacles"]
-    assert contacts["count"] == 1512 and 0 < contacts["touched"] < 50
+    assert contacts["count"] == 1960 and 0 < contacts["touched"] < 50
     assert 0 < contacts["fraction_in_contact"] <= 1
     first = contacts["contacts"][0]
     assert first["obstacle"].startswith("lattices[0] peg at [")
@@ -179,21 +179,21 @@ def test_run_json_reports_contacts_and_vtk_writes_the_obstacles(tmp_path, capsys
 
     mesh = pv.read(out / "vtk" / "obstacles.vtp")
     drawn = np.unique(mesh.cell_data["obstacle"])
-    assert set(c["index"] for c in contacts["contacts"]) <= set(drawn.tolist()) and drawn.size < 1512
+    assert set(c["index"] for c in contacts["contacts"]) <= set(drawn.tolist()) and drawn.size < 1960
 
 
 @pytest.mark.slow
 def test_peg_array_scene_locks_to_the_lattice():
-    """The scene's crawler ends on a regular orbit: 5 spacings every 2 periods (docs/obstacles.md §9),
-    which is what makes its stride converge in N and dt."""
+    """The scene's crawler ends on a regular orbit, 3 spacings a period (docs/obstacles.md §9), which
+    is what makes its stride converge in N and dt; on flat ground it makes 0.6958."""
     from fem_rod.observables import measure_gait
 
     scene = load_scene(SCENES / "peg_array.toml")
     result = simulate(scene, "box")
     assert result.completed
     gait = measure_gait(result.trajectory, scene.period, scene.run.measure_periods)
-    lock = -2.5 * scene.environment.obstacles.lattices[0].spacing
-    assert gait.stride == pytest.approx(lock, rel=2e-3)            # measured: 0.1 % (box, default numerics)
+    lock = -3.0 * scene.environment.obstacles.lattices[0].spacing
+    assert gait.stride == pytest.approx(lock, rel=1e-3)            # measured: 4e-5 (box, default numerics)
     contacts = obstacle_contacts(scene, result.trajectory, at_cells=True)
     assert contacts["fraction_in_contact"] > 0.5 and contacts["touched"] > 50
 
@@ -304,7 +304,7 @@ def test_describe_lists_the_obstacles(capsys):
 
     assert main(["describe", str(SCENES / "peg_array.toml")]) == 0
     text = capsys.readouterr().out
-    assert "obstacles (docs/obstacles.md): 1512 pegs (0 single; lattices: hex spacing 0.25 radius 0.04 (1512 pegs))" \
+    assert "obstacles (docs/obstacles.md): 1960 pegs (0 single; lattices: hex spacing 0.25 radius 0.04 (1960 pegs))" \
         in text
     assert "no force beyond a gap of 0.04" in text
 
