@@ -62,12 +62,12 @@ def test_the_controller_state_is_restored_exactly_in_process():
 
 @pytest.mark.slow
 def test_the_controller_state_survives_kill_9_bit_identical(tmp_path):
-    args = [sys.executable, "-m", "fem_rod", "run", str(CRAWLER), "--quiet", "--periods", "40",
+    args = [sys.executable, "-m", "fem_rod", "run", str(CRAWLER), "--quiet", "--periods", "20",
             "--checkpoint-every", "0.2", "--out", str(tmp_path / "killed")]
     checkpoint = tmp_path / "killed" / "checkpoint.npz"
     kill_run_after_first_checkpoint(args, checkpoint)
     with np.load(checkpoint) as archive:
-        assert 0 < archive["traj/t"][-1] < 40
+        assert 0 < archive["traj/t"][-1] < 20
         assert "solver/hooks/controller/switch" in archive.files
     assert_resume_equals_uninterrupted(args, tmp_path)   # the box state is restored exactly
 

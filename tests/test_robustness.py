@@ -489,14 +489,15 @@ def test_kill_9_of_a_parallel_sweep_leaves_no_worker_or_resource_tracker(tmp_pat
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
 def test_ctrl_c_on_run_saves_where_it_stopped_and_the_rerun_resumes(tmp_path, signum):
     out = tmp_path / "run"
-    args = ["run", NOMINAL, "--quiet", "--periods", "400", "--set", "N=11", "--out", out]
+    # 5000 steps: the log's pipe (about 650 lines) holds the run back until the test has read 20 of them
+    args = ["run", NOMINAL, "--quiet", "--periods", "100", "--set", "N=11", "--out", out]
     code, err = _interrupt(args, signum=signum)
     assert code == 130 and err.count("\n") == 1
     assert "interrupted at t = " in err and "run the same command again to resume" in err
     assert str(out / "checkpoint.npz") in err and not (out / "result.npz").exists()
     with np.load(out / "checkpoint.npz") as archive:
         stopped = float(archive["traj/t"][-1])
-    assert 0 < stopped < 400
+    assert 0 < stopped < 100
     resumed = fem_rod(*args, "--json")
     assert resumed.returncode == 0 and not (out / "checkpoint.npz").exists()
     whole = fem_rod(*args[:-2], "--json")
