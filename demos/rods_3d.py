@@ -24,7 +24,8 @@
 #
 # Results go to `out/rods_3d/`: the VTK series of every run (open the `.pvd` in
 # ParaView) and an animation of the 3D crawler (`FEM_ROD_DEMO_OUT` moves them).
-# Run it with `.venv/bin/python demos/rods_3d.py` (about 40 s).
+# Run it with `.venv/bin/python demos/rods_3d.py` (about 40 s; `FEM_ROD_DEMO_QUICK=1`
+# leaves out the finest tumbling run, 3/4 of that time, as the test of this demo does).
 
 # +
 import os
@@ -42,6 +43,7 @@ from fem_rod.simulation import simulate
 SCENES = Path(__file__).parent / "scenes"
 OUT = Path(os.environ.get("FEM_ROD_DEMO_OUT", "out/rods_3d"))
 SOLVERS = ("box", "fem")
+TUMBLING_LEVELS = ((21, 0.01), (41, 0.005), (81, 0.0025))[:2 if os.environ.get("FEM_ROD_DEMO_QUICK") else 3]
 
 
 def run(name, solver, overrides=()):
@@ -101,7 +103,7 @@ def drifts(traj, scene):
 
 print(f"{'solver':>6} {'N':>4} {'dt':>7} {'|ΔP|/|P|':>10} {'|ΔL|/|L|':>10} {'|ΔE|/E':>10} {'wall (s)':>9}")
 for solver in SOLVERS:
-    for n_nodes, dt in ((21, 0.01), (41, 0.005), (81, 0.0025)):
+    for n_nodes, dt in TUMBLING_LEVELS:
         scene, traj, wall = run("tumbling_rod_3d", solver, [f"N={n_nodes}", f"dt={dt}"])
         p, l, e = drifts(traj, scene)
         print(f"{solver:>6} {n_nodes:>4} {dt:>7} {p:>10.2e} {l:>10.2e} {e:>10.2e} {wall:>9.2f}")

@@ -480,10 +480,12 @@ def test_dynamic_jacobian_is_regular_and_needs_the_polar_inertia(inextensible):
 
 @pytest.mark.slow
 def test_the_3d_demo_runs_and_its_solvers_agree(tmp_path):
-    """demos/rods_3d.py: every table row printed, the VTK series and the animation written;
+    """demos/rods_3d.py (quick: without its finest tumbling run, which test_tumbling_demo_agrees_with_the_box_
+    method_at_second_order covers): every table row printed, the VTK series and the animation written;
     the two solvers' bend-cantilever tips at N = 81 within 2e-3 in (measured 1.4e-3)."""
     completed = subprocess.run([sys.executable, str(REPO / "demos" / "rods_3d.py")], capture_output=True, text=True,
-                               env={**os.environ, "FEM_ROD_DEMO_OUT": str(tmp_path)}, timeout=900)
+                               env={**os.environ, "FEM_ROD_DEMO_OUT": str(tmp_path), "FEM_ROD_DEMO_QUICK": "1"},
+                               timeout=900)
     assert completed.returncode == 0, completed.stderr
     tips = {}
     for line in completed.stdout.splitlines():
@@ -491,6 +493,8 @@ def test_the_3d_demo_runs_and_its_solvers_agree(tmp_path):
         if len(words) == 6 and words[0] in ("box", "fem") and words[1] == "81":
             tips[words[0]] = np.array([float(w) for w in words[2:5]])
     assert np.abs(tips["box"] - tips["fem"]).max() < 2e-3, completed.stdout
+    tumbling = [line.split()[:3] for line in completed.stdout.splitlines() if line.split()[2:3] in (["0.01"], ["0.005"])]
+    assert tumbling == [[solver, n, dt] for solver in ("box", "fem") for n, dt in (("21", "0.01"), ("41", "0.005"))]
     for name in ("bent_cantilever", "tumbling_rod", "crawler_out_of_plane"):
         for solver in ("box", "fem"):
             assert (tmp_path / f"{name}_{solver}" / "body.pvd").is_file()
