@@ -362,6 +362,7 @@ def test_free_rod_in_3d_conserves_momenta_and_energy_at_second_order_with_bdf2()
     assert drifts[-1, 2] < 3e-4 * energy                                     # measured 2.6e-4
 
 
+@pytest.mark.slow
 def test_free_rod_in_3d_conserves_angular_momentum_at_first_order_with_backward_euler():
     """Measured L orders 0.96, 0.97. (The energy drift's orders, 0.55 and 0.70, are pre-asymptotic:
     backward Euler damps the fast twist waves strongly; as for the box method, not asserted.)"""

@@ -71,6 +71,7 @@ def test_small_damping_slice_and_its_figure(tmp_path):
     assert figure.stat().st_size > 20_000
 
 
+@pytest.mark.slow
 def test_sensitivity_triples_are_the_strides_of_the_varied_scenes(tmp_path):
     specs = paper.sensitivity_specs(tmp_path, fixed=COARSE, protocols=("finite",))
     datasets = {name: paper.run(spec, workers=1, progress=False) for name, spec in specs.items()}
@@ -82,6 +83,7 @@ def test_sensitivity_triples_are_the_strides_of_the_varied_scenes(tmp_path):
     assert paper.plot_sensitivity(datasets, tmp_path / "sensitivity.png").stat().st_size > 20_000
 
 
+@pytest.mark.slow
 def test_region_gaits_are_written_with_their_figures(tmp_path):
     overview = paper.measure_regions(tmp_path, protocols=("finite",), overrides=[f"{k}={v}" for k, v in COARSE.items()],
                                      echo=None)

@@ -47,6 +47,7 @@ def _slice(tmp_path, name, protocols, continuation):
     return spec, read_sweep(spec.output)
 
 
+@pytest.mark.slow
 def test_a_protocol_axis_gives_the_numbers_of_separate_sweeps(tmp_path):
     both_spec, both = _slice(tmp_path, "both", ("finite", "steady"), continuation=True)
     _, finite = _slice(tmp_path, "finite", ("finite",), continuation=False)
@@ -84,6 +85,7 @@ def _tiny_study(counter):
     return reproduction.Study("tiny", "a tiny study", ("quick.nc",), run)
 
 
+@pytest.mark.slow
 def test_studies_resume_with_the_same_code_and_restart_with_other_code(tmp_path, monkeypatch):
     calls = []
     study = _tiny_study(calls)

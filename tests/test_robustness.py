@@ -108,6 +108,7 @@ def _assert_rescued(done, tmp_path, out: Path):
     assert not (out / "result.npz").exists() and not list(out.glob(".result.npz.tmp-*"))
 
 
+@pytest.mark.slow
 def test_disk_full_at_the_end_keeps_the_summary_and_saves_to_a_fallback(tmp_path):
     """A real full disk: a 256 kB tmpfs cannot take the 1.4 MB result.npz (skipped where mounting is not allowed)."""
     small = tmp_path / "small"

@@ -109,6 +109,7 @@ def test_gait_figure_axes_fit_the_data(units):
     plt.close(fig)
 
 
+@pytest.mark.slow
 @pytest.mark.compat
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_vtk_and_animation_in_3d(tmp_path, solver):
