@@ -25,18 +25,18 @@ demo: warm
 # bootstrap could make that venv): every call of fem/compat.py and every solver path, not every physics
 # check twice. Each on $(WORKERS) cores. pytest exits 5 when it collects nothing: not a failure.
 test: setup
-	$(PY) -m pytest -q -n $(WORKERS); status=$$?; [ $$status -eq 0 ] || [ $$status -eq 5 ]
+	$(PY) -m pytest -q -n $(WORKERS) --dist worksteal; status=$$?; [ $$status -eq 0 ] || [ $$status -eq 5 ]
 	@if [ -x $(VENV_DOLFINX_NEW)/bin/python ]; then \
 		echo "== FEM tests on current DOLFINx (-m 'fem and compat') =="; \
-		$(VENV_DOLFINX_NEW)/bin/python -m pytest -q -n $(WORKERS) -m "fem and compat"; status=$$?; [ $$status -eq 0 ] || [ $$status -eq 5 ]; \
+		$(VENV_DOLFINX_NEW)/bin/python -m pytest -q -n $(WORKERS) --dist worksteal -m "fem and compat"; status=$$?; [ $$status -eq 0 ] || [ $$status -eq 5 ]; \
 	fi
 
 # Every FEM test on current DOLFINx as well (what make test did before the compat subset).
 test-fem-current: setup
-	$(VENV_DOLFINX_NEW)/bin/python -m pytest -q -n $(WORKERS) -m fem
+	$(VENV_DOLFINX_NEW)/bin/python -m pytest -q -n $(WORKERS) --dist worksteal -m fem
 
 test-fast: setup
-	$(PY) -m pytest -q -n $(WORKERS) -m "not slow"; status=$$?; [ $$status -eq 0 ] || [ $$status -eq 5 ]
+	$(PY) -m pytest -q -n $(WORKERS) --dist worksteal -m "not slow"; status=$$?; [ $$status -eq 0 ] || [ $$status -eq 5 ]
 
 # Every study of docs/reproduction.md from the committed code, then the page itself (the data go to
 # demos/reproduction/data with a manifest). Resumes after an interruption; studies whose data were
