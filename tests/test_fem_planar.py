@@ -106,3 +106,36 @@ def test_a_zero_pivot_of_petsc_lu_is_solved_again_with_mumps_in_the_same_step(di
     assert report.converged and "MUMPS" in report.reason and solver.mumps_fallbacks == 1
     assert solver.snes.getKSP().getPC().getFactorSolverType() == "petsc"
     assert solver.time == 0.02
+
+
+def test_the_memoized_ufl_equality_gives_ufl_s_own_answers():
+    """fem/compat.py replaces UFL 2022.2's Expr.__eq__ (a tree walk of a shared DAG: 82 % of a 3D form's
+    FFCx time) by a walk that visits each pair of subtrees once; it must answer as UFL's own does."""
+    import ufl
+    from ufl.exprequals import nonrecursive_expr_equals
+
+    from fem_rod.solvers.fem import compat
+
+    assert compat.MEMOIZED_EXPR_EQUALS and ufl.core.expr.Expr.__eq__ is compat._memoized_expr_equals
+    mesh = compat.create_interval(4)
+    u = compat.function(compat.function_space(mesh, compat.element(mesh, "Lagrange", 1)))
+
+    def shared(depth, leaf, outer=ufl.sin):
+        x = leaf
+        for level in range(depth):
+            x = (outer if level == depth - 1 else ufl.sin)(x) * x + x   # each level uses x three times
+        return x
+
+    cases = [(lambda: shared(6, u), lambda: shared(6, u)),                       # equal, distinct objects
+             (lambda: shared(6, u), lambda: shared(6, u + 1.0)),                 # differ at the leaf
+             (lambda: shared(6, u), lambda: shared(6, u, outer=ufl.cos)),        # differ at the top
+             (lambda: shared(6, u), lambda: shared(5, u)),                       # other depth
+             (lambda: shared(3, u), lambda: ufl.as_ufl(2.0))]                    # other type
+    answers = []
+    for left, right in cases:
+        expected = nonrecursive_expr_equals(left(), right())
+        assert compat._memoized_expr_equals(left(), right()) == expected
+        answers.append(expected)
+    assert answers == [True, False, False, False, False]
+    # 40 levels: 3^40 paths through the DAG, which the tree walk could not finish; the memoized one can
+    assert shared(40, u) == shared(40, u) and not shared(40, u) == shared(40, u + 1.0)

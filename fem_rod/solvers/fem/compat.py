@@ -11,7 +11,13 @@ before ``dolfinx``. The differences used here (verified on both):
 * a Function's PETSc vector: ``u.vector`` vs ``u.x.petsc_vec``;
 * ``fem.petsc.create_vector`` takes the form (0.5) or the space (0.11);
 * ``element.interpolation_points`` is a method (0.5) or a property (0.11);
-* the 0.5 JIT logs INFO lines on the root logger.
+* the 0.5 JIT logs INFO lines on the root logger;
+* UFL 2022.2's structural equality of expressions (``Expr.__eq__``) walks a shared DAG as a
+  tree, and FFCx 0.5 calls it for every hash match while it builds a form's scalar graph: 82 %
+  of the compile of a 3D form (py-spy). :func:`_memoized_expr_equals` gives the same answers
+  without walking a pair of subtrees twice; FFCx's generated C is byte-identical (the 3D nominal
+  form, checked with an empty cache) and that form compiles in 10 s instead of 33 s. Installed
+  only where ``Expr.__eq__`` is that UFL's ``nonrecursive_expr_equals`` (not on 0.11's UFL).
 
 The end-vertex measure (:func:`end_measure`) and the row replacement of held
 dofs (:func:`replace_rows`, :func:`identity_rows`) use calls that are the same on
@@ -38,6 +44,52 @@ from mpi4py import MPI  # noqa: E402
 from petsc4py import PETSc  # noqa: E402
 
 VERSION = tuple(int(x) for x in dolfinx.__version__.split(".")[:2])
+
+
+def _memoized_expr_equals(self, other) -> bool:
+    """UFL 2022.2's ``nonrecursive_expr_equals`` (exact structural equality), visiting each pair of
+    subtrees once and stopping at the first pair whose hashes differ (equal expressions have equal
+    hashes); like it, a match makes ``self`` share ``other``'s operands."""
+    if type(self) != type(other) or hash(self) != hash(other):
+        return False
+    if self is other:
+        return True
+    visited = set()
+    pending = [(self, other)]
+    while pending:
+        a, b = pending.pop()
+        if a._ufl_is_terminal_:
+            if not a == b:
+                return False
+            continue
+        a_operands, b_operands = a.ufl_operands, b.ufl_operands
+        if len(a_operands) != len(b_operands):
+            return False
+        for x, y in zip(a_operands, b_operands):
+            if x is y:
+                continue
+            if x._ufl_typecode_ != y._ufl_typecode_ or hash(x) != hash(y):
+                return False
+            if (id(x), id(y)) not in visited:
+                visited.add((id(x), id(y)))
+                pending.append((x, y))
+    self.ufl_operands = other.ufl_operands
+    return True
+
+
+def _use_memoized_expr_equals() -> bool:
+    """Install :func:`_memoized_expr_equals` as ``Expr.__eq__`` where UFL has the tree walk (module docstring)."""
+    from ufl.core.expr import Expr
+    try:
+        from ufl.exprequals import nonrecursive_expr_equals
+    except ImportError:
+        return False
+    if Expr.__eq__ is nonrecursive_expr_equals:
+        Expr.__eq__ = _memoized_expr_equals
+    return Expr.__eq__ is _memoized_expr_equals
+
+
+MEMOIZED_EXPR_EQUALS = _use_memoized_expr_equals()
 MODERN = VERSION >= (0, 8)
 if MODERN:
     import basix.ufl  # noqa: E402
