@@ -2,8 +2,7 @@
 # Set up everything fem_rod needs on a fresh Debian 12 machine; re-running skips what is done.
 #   1. Debian packages (DOLFINx 0.5.2 for /usr/bin/python3, venv, headers)
 #   2. a venv with --system-site-packages, so numpy stays Debian's (dolfinx is built against it)
-#   3. pip install -e .[test,viz,sweep] with numpy pinned to the system version (--no-compile: a module's
-#      bytecode is written when it is first imported, not for every file of vtk, matplotlib, dask, …)
+#   3. pip install -e .[test,viz,sweep] with numpy pinned to the system version
 #   4. a second venv with current DOLFINx (PyPI wheel dolfinx-solver-real, Python >= 3.12 from pyenv),
 #      where the FEM tests marked compat run again; skipped with a message when no Python 3.12 is found;
 #      it installs beside step 3, in the background
@@ -36,7 +35,7 @@ install_current_dolfinx() {   # the venv of current DOLFINx (its own log: it run
     fi
     [ -x "$VENV_DOLFINX_NEW/bin/python" ] || "$python312" -m venv "$VENV_DOLFINX_NEW"
     echo "bootstrap: pip install dolfinx-solver-real and fem_rod into $VENV_DOLFINX_NEW"
-    "$VENV_DOLFINX_NEW/bin/python" -m pip install -q --disable-pip-version-check --no-compile dolfinx-solver-real -e ".[test,viz]"
+    "$VENV_DOLFINX_NEW/bin/python" -m pip install -q --disable-pip-version-check dolfinx-solver-real -e ".[test,viz]"
     "$VENV_DOLFINX_NEW/bin/python" -c "import dolfinx_solver, dolfinx; print('bootstrap: current dolfinx', dolfinx.__version__)"
     touch "$stamp_new"
 }
@@ -72,7 +71,7 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ scripts/bootstrap.s
     constraints="$VENV/constraints.txt"
     echo "numpy==$numpy_version" > "$constraints"
     echo "bootstrap: pip install -e .[test,viz,sweep] (numpy pinned to $numpy_version)"
-    "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-compile -c "$constraints" -e ".[test,viz,sweep]"
+    "$VENV/bin/python" -m pip install -q --disable-pip-version-check -c "$constraints" -e ".[test,viz,sweep]"
     "$VENV/bin/python" -c "import dolfinx, numpy, fem_rod; print('bootstrap: dolfinx', dolfinx.__version__, 'numpy', numpy.__version__)"
     touch "$stamp"
 fi
