@@ -433,6 +433,22 @@ def test_box_candidate_columns_cover_the_contacts_and_missed_catches_a_jump():
     assert message is not None and "lattices[0] peg at" in message
 
 
+def test_box_cell_geometry_kernels_equal_the_numpy_formulas_to_the_bit():
+    from fem_rod.solvers.box.obstacles import cell_midpoints, largest_motion
+
+    rng = np.random.default_rng(3)
+    chain = np.cumsum(rng.normal(size=(51, 3)) * 0.02, axis=0)
+    mid, half = np.empty((50, 3)), np.empty(50)
+    cell_midpoints(chain, mid, half)
+    assert np.array_equal(mid, 0.5 * (chain[1:] + chain[:-1]))
+    assert np.array_equal(half, 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1))
+    moved_chain = chain + rng.normal(size=chain.shape) * 1e-3
+    mid2, half2 = np.empty((50, 3)), np.empty(50)
+    cell_midpoints(moved_chain, mid2, half2)
+    expected = np.max(np.linalg.norm(mid2 - mid, axis=1) + np.maximum(half2 - half, 0.0))
+    assert largest_motion(mid2, half2, mid, half) == expected > 0.0
+
+
 def test_contact_observables_integrate_the_force_per_obstacle():
     from fem_rod.observables.obstacles import obstacle_contacts
     from fem_rod.trajectory import Trajectory

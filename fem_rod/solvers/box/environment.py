@@ -30,10 +30,16 @@ from fem_rod.physics.rotations import C_matrix
 COMPLEX_STEP = 1e-30
 
 
-# the rows' real scratch, rows of 6: u, out (3), slopes (3 x 6), work (4 x 3), loads (6), obstacle slopes (3 x 6)
-PLANAR_SCRATCH = (13, 6)
 # The cell means the planar law reads (T_τ through the strain, V_τ, V_n, θ); T_n and Ω_b it does not.
 PLANAR_INPUTS = (0, 2, 3, 4)
+
+
+@numba.njit(cache=True)
+def planar_scratch():
+    """The real work space of :func:`planar_cell_terms`, allocated once per assembly: u (6), out (3), slopes
+    (3, 6), work (4, 3), loads (6), obstacle slopes (3, 6). One array each: the rows unpack the tuple, where
+    slicing one array in every cell cost 0.1 µs a cell."""
+    return np.zeros(6), np.zeros(3), np.zeros((3, 6)), np.zeros((4, 3)), np.zeros(6), np.zeros((3, 6))
 
 
 @numba.njit(cache=True)
@@ -68,7 +74,7 @@ def planar_is_uniform(env_par):
             and env_par[law.EP_STATIC_RATIO] == 1.0 and env_par[law.EP_CONTACT] == 0.0)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")   # in the rows: a call passing its arrays cost more than the law
 def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes):
     """The uniform planar law (:func:`planar_is_uniform`, obstacles aside) in the cell's frame into ``out``:
     ``e cos φ (F_τ, F_n)`` of the paper's friction (:func:`fem_rod.physics.friction.friction_and_slopes`),
@@ -183,7 +189,7 @@ def planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_pa
         slopes[1, column] += e * (-mx * sin_t + my * cos_t)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")   # (as planar_uniform_terms)
 def planar_cell_terms(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
                       slopes, with_slopes, work, loads, jacobians):
     """The environment's (f·τ, f·n, q·k) at the cell means ``u`` into ``out`` (3) and, with ``with_slopes``, its
@@ -195,7 +201,7 @@ def planar_cell_terms(u, strain_history, angle_history, compliance, alpha_axial,
                              out, slopes, with_slopes, work, loads, jacobians)
         return
     planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes)
-    if env_par[law.EP_OBSTACLE_SLOTS] > 0.0:
+    if env_par[law.EP_OBSTACLE_SLOTS] > 0.0 and cell[law.CELL_FREE] >= 0.0:   # (most cells list none)
         planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out, slopes,
                               True, with_slopes, work, jacobians)
 

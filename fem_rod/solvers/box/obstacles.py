@@ -60,6 +60,31 @@ def step_candidates(kept, mid, half, records, n_pegs, reach, out):
 
 
 @numba.njit(cache=True)
+def cell_midpoints(chain, mid, half):
+    """Each cell's midpoint ``mid`` (n_cells, 3) and half-length ``half`` of the node chain (N, 3)."""
+    for k in range(mid.shape[0]):
+        length2 = 0.0
+        for i in range(3):
+            mid[k, i] = 0.5 * (chain[k + 1, i] + chain[k, i])
+            d = chain[k + 1, i] - chain[k, i]
+            length2 += d * d
+        half[k] = 0.5 * np.sqrt(length2)
+
+
+@numba.njit(cache=True)
+def largest_motion(mid, half, listed_mid, listed_half):
+    """The most a cell moved since it was listed: its midpoint's distance plus its half-length's growth."""
+    moved = 0.0
+    for k in range(mid.shape[0]):
+        d2 = 0.0
+        for i in range(3):
+            d = mid[k, i] - listed_mid[k, i]
+            d2 += d * d
+        moved = max(moved, np.sqrt(d2) + max(half[k] - listed_half[k], 0.0))
+    return moved
+
+
+@numba.njit(cache=True)
 def cell_obstacle_forces(mid, velocity, stretch, data, columns, out):
     """``out[k] = e_k Σ_j F_o,j`` at each cell's mean position and velocity, its candidates ``columns[k]``."""
     force = np.empty(3)
@@ -89,6 +114,7 @@ class BoxObstacles:
         self._columns: Optional[np.ndarray] = None
         self.width = 1
         self.builds = 0
+        self._kept_geometry = None
 
     def forget(self) -> None:
         """Drop the kept list (the next :meth:`columns` builds one)."""
@@ -98,7 +124,19 @@ class BoxObstacles:
     def _moved(mid: np.ndarray, half: np.ndarray, listed_at) -> float:
         """The most a cell moved since ``listed_at`` (its midpoint, plus its half-length's growth)."""
         listed_mid, listed_half, _ = listed_at
-        return float(np.max(np.linalg.norm(mid - listed_mid, axis=1) + np.maximum(half - listed_half, 0.0)))
+        return largest_motion(mid, half, listed_mid, listed_half)
+
+    def _geometry(self, chain: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(midpoints, half-lengths) of the chain's cells, kept for the last chain asked (a step asks for the
+        new level's three times: :meth:`missed`, :meth:`sampled_force`, then the next step's :meth:`columns`)."""
+        kept = self._kept_geometry
+        if kept is not None and kept[0] is chain:
+            return kept[1], kept[2]
+        mid = np.empty((chain.shape[0] - 1, 3))
+        half = np.empty(chain.shape[0] - 1)
+        cell_midpoints(np.ascontiguousarray(chain, dtype=float), mid, half)
+        self._kept_geometry = (chain, mid, half)
+        return mid, half
 
     def columns(self, chain: np.ndarray, margin: float) -> np.ndarray:
         """Candidate columns (n_cells, width) for the cells of the node chain (N, 3): obstacle indices, -1 after.
@@ -106,8 +144,7 @@ class BoxObstacles:
         ``margin``: what a node may move in the coming step (None before the first). The step's list is
         the kept list's obstacles within ``a + g_cut + h/2 + margin`` of each midpoint; the kept list
         serves while the cells moved less than its margin minus this, else it is built again."""
-        mid = 0.5 * (chain[1:] + chain[:-1])
-        half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
+        mid, half = self._geometry(chain)
         step = max(FIRST_MARGIN if margin is None else margin, MARGIN_FLOOR)
         if self._coarse is None or self._moved(mid, half, self._coarse_at) + step > self._coarse_at[2]:
             self._build(mid, half, KEPT_STEPS * step)
@@ -144,8 +181,7 @@ class BoxObstacles:
         candidates; None when they may not cover the chain (it moved more than their margin since)."""
         if self._listed_at is None:
             return None
-        mid = 0.5 * (chain[1:] + chain[:-1])
-        half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
+        mid, half = self._geometry(chain)
         if self._moved(mid, half, self._listed_at) > self._listed_at[2]:
             return None
         cells = np.empty_like(mid)
@@ -157,8 +193,7 @@ class BoxObstacles:
         """After a step: the first cell in contact range of an obstacle not among its candidates (a message), else None."""
         if self._listed_at is None:
             return None
-        mid = 0.5 * (chain[1:] + chain[:-1])
-        half = 0.5 * np.linalg.norm(chain[1:] - chain[:-1], axis=1)
+        mid, half = self._geometry(chain)
         # an obstacle left out was farther than a + g_cut + h/2 + margin from the listed midpoint: no cell
         # that moved less than the margin (its half-length grown by as little) can have reached it
         if self._moved(mid, half, self._listed_at) <= self._listed_at[2]:

@@ -41,7 +41,7 @@ import numpy as np
 from fem_rod.physics.friction import friction_and_slopes
 from fem_rod.physics.material import moment_component, strain_from_tension, strain_slope
 from fem_rod.solvers import newton
-from fem_rod.solvers.box.environment import PLANAR_SCRATCH, planar_cell_terms
+from fem_rod.solvers.box.environment import planar_cell_terms, planar_scratch
 
 
 N_FIELDS = 6
@@ -130,8 +130,7 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     out[4] = (yr[4] - yl[4]) / ds - kb
     out[5] = (mr - ml) / ds + e_pt * tn + e_pq * torque
     if env_par is not None:   # the environment's load (docs/environment.md §5)
-        env_u, env_out, env_slopes = env_scratch[0], env_scratch[1], env_scratch[2:5]   # rows: no reshape (slow)
-        env_work, env_loads, env_jacobians = env_scratch[5:9], env_scratch[9], env_scratch[10:13]
+        env_u, env_out, env_slopes, env_work, env_loads, env_jacobians = env_scratch
         env_u[0], env_u[1], env_u[2], env_u[3], env_u[4], env_u[5] = tt, tn, vt, vn, 0.5 * (yl[4] + yr[4]), kb
         hist_e, hist_theta = 0.5 * (hel + her), 0.5 * (hl[4] + hr[4])
         planar_cell_terms(env_u, hist_e, hist_theta, par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0, env_par, env_fields,
@@ -258,7 +257,7 @@ def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, env_par=None
     out = np.empty(N_FIELDS)
     jac_left = np.empty((N_FIELDS, N_FIELDS))
     jac_right = np.empty((N_FIELDS, N_FIELDS))
-    env_scratch = np.zeros(PLANAR_SCRATCH)   # the environment's work space (unused without one)
+    env_scratch = planar_scratch()   # the environment's work space (unused without one)
     for k in range(last):
         row0 = TAIL_ROWS + N_FIELDS * k
         if loads is None:   # (simple `is None` tests: numba prunes the branches it cannot type)
