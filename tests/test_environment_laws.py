@@ -3,7 +3,8 @@ numba (the box rows, complex-step differentiated), the same kernel over arrays (
 and UFL (the FEM residual). Here they meet pointwise; the fields meet scipy and their own
 finite differences; and the box rows with an environment keep an exact Jacobian.
 
-The UFL expression is evaluated by UFL itself on literal arguments (as tests/test_laws.py),
+The UFL expression is evaluated by UFL itself on literal arguments (as tests/test_laws.py; each
+subexpression once: tests/ufl_values.py),
 with the fields' Taylor coefficients taken at the point itself (the solver's expansion
 point is the current iterate, so there the expansion is exact).
 """
@@ -19,6 +20,7 @@ from fem_rod.forms import environment as uenv
 from fem_rod.physics import environment as law
 from fem_rod.physics import fields as F
 from tests.conftest import make_scene
+from tests.ufl_values import ufl_value
 
 GROUND = {"kappa2": 2.0, "kappa1_forward": 0.4, "kappa1_backward": 0.9, "eps_v": 0.05}
 HEIGHT_COMPONENTS = [{"kind": "sine", "amplitude": 0.05, "wavelength": 0.7, "direction": 30.0, "phase": 0.3},
@@ -108,8 +110,7 @@ def random_states(dim, par, program, count, seed):
     return r, v, omega, tau, stretch
 
 
-@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.slow) if "(3D)" in name else name
-                                  for name in ENVIRONMENTS])   # a 3D case evaluates the 3D UFL law: 4-18 s
+@pytest.mark.parametrize("name", ENVIRONMENTS)
 def test_ufl_and_numba_laws_agree_pointwise(name):
     dim, environment = ENVIRONMENTS[name]
     scene = scene_of(dim, environment)
@@ -124,9 +125,20 @@ def test_ufl_and_numba_laws_agree_pointwise(name):
                                       ufl.as_vector(list(map(float, omega))), ufl.as_vector(list(map(float, tau))),
                                       literal(e), coefficients, dim)
         expected = np.concatenate([force[k], couple[k]])
-        values = np.array([float(f[i](())) for i in range(3)] + [float(q[i](())) for i in range(3)])
+        values = np.array([ufl_value(f[i]) for i in range(3)] + [ufl_value(q[i]) for i in range(3)])
         np.testing.assert_allclose(values, expected, rtol=1e-11, atol=1e-12 * (1 + np.abs(expected).max()),
                                    err_msg=f"{name}, point {k}")
+
+
+def test_evaluating_each_subexpression_once_gives_ufls_own_values_to_the_bit():
+    """tests/ufl_values.py against UFL's plain tree walk, one point of every environment."""
+    for name, (dim, environment) in ENVIRONMENTS.items():
+        par, program = law.environment_parameters(scene_of(dim, environment))
+        r, v, omega, tau, e = (np.asarray(a[0]) for a in random_states(dim, par, program, 1, seed=len(name)))
+        f, q = uenv.environment_loads(*(ufl.as_vector(list(map(float, a))) for a in (r, v, omega, tau)),
+                                      literal(e), ufl_coefficients(par, program, r[:2]), dim)
+        components = [f[i] for i in range(3)] + [q[i] for i in range(3)]
+        assert [ufl_value(c) for c in components] == [float(c(())) for c in components], name
 
 
 def test_without_an_environment_the_parameters_switch_everything_off():
