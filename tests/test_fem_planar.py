@@ -139,3 +139,27 @@ def test_the_memoized_ufl_equality_gives_ufl_s_own_answers():
     assert answers == [True, False, False, False, False]
     # 40 levels: 3^40 paths through the DAG, which the tree walk could not finish; the memoized one can
     assert shared(40, u) == shared(40, u) and not shared(40, u) == shared(40, u + 1.0)
+
+
+@compat
+def test_a_form_compiled_from_an_empty_cache_is_found_by_the_next_solver(tmp_path, monkeypatch):
+    """The JIT cache's key of each form is its signature at compile time. A solver that compiles into an
+    empty cache must file its residual and Jacobian under the keys the next solver (fresh UFL objects,
+    both forms found cached) asks for; before the signatures were fixed ahead of the compiles, the
+    residual's compile changed the Jacobian's key (each Jacobian compiled twice per machine)."""
+    from fem_rod.solvers.fem import compat as fem_compat
+
+    compiled = []
+
+    def compile_into_tmp(form):
+        compiled.append(form.signature())
+        options = {"cache_dir": str(tmp_path), "timeout": fem_compat.JIT_TIMEOUT}
+        return fem_compat.dolfinx.fem.form(form, **{"jit_options" if fem_compat.MODERN else "jit_params": options})
+
+    monkeypatch.setattr(fem_compat, "compile_form", compile_into_tmp)
+    scene = load_scene(SCENES / "nominal.toml", ["N=11"])
+    make_solver("fem", scene)              # compiles both into the empty folder
+    first = list(compiled)
+    compiled.clear()
+    make_solver("fem", scene)              # finds both there
+    assert len(first) == 2 and compiled == first

@@ -140,6 +140,12 @@ class FemStepping:
     def _compile(self, residual) -> None:
         """The residual, its Jacobian ``ufl.derivative(F, u)``, both compiled."""
         jacobian = ufl.derivative(residual, self.u, ufl.TrialFunction(self.W))
+        # Both signatures (the JIT cache's keys) before either compile: compiling the residual changes what a
+        # signature computed later sees, so a Jacobian signed after it got another key in the process that
+        # compiled the residual than in one that found it cached, and each Jacobian was compiled twice per
+        # machine (the 3D ones 5-12 s each; `make warm` did not warm them). UFL keeps a form's signature.
+        residual.signature()
+        jacobian.signature()
         self._residual_ufl = residual   # its derivatives w.r.t. the histories: fem_rod.solvers.fem.tangent
         self._residual_form = compat.compile_form(residual)
         self._jacobian_form = compat.compile_form(jacobian)
