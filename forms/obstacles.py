@@ -19,8 +19,8 @@ from typing import Any
 import ufl
 
 from fem_rod.forms.contact_pressure import contact_pressure
+from fem_rod.physics.contact_pressure import X_CUT
 
-X_CUT = 40.0            # fem_rod.physics.obstacles.X_CUT
 OBSTACLE_SLOTS = 4
 RECORD = 9              # fem_rod.scene.obstacles.N_RECORD
 R_KIND, R_X, R_Y, R_Z, R_NX, R_NY, R_NZ, R_RADIUS, R_FRICTION = range(RECORD)

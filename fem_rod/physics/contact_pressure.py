@@ -31,7 +31,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-X_CUT = 40.0            # the clamp of φ and σ (fem_rod.physics.obstacles.X_CUT)
+X_CUT = 40.0            # the clamp of φ and σ in both contact laws (the obstacles' and the forms' too)
 NO_PULL_WIDTH = 0.02    # η: the smoothing of max(F, 0), relative to the elastic part
 E_FLOOR = 1e-100        # no contact at all below this elastic part
 

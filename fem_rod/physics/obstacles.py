@@ -33,11 +33,10 @@ import numba
 import numpy as np
 from scipy.special import spence
 
-from fem_rod.physics.contact_pressure import contact_pressure, contact_pressure_array, contact_pressure_slopes
+from fem_rod.physics.contact_pressure import X_CUT, contact_pressure, contact_pressure_array, contact_pressure_slopes
 from fem_rod.scene.obstacles import (N_RECORD, PEG, R_FRICTION, R_KIND, R_NX, R_NY, R_NZ, R_RADIUS, R_X, R_Y,
                                      R_Z, WALL, ObstacleSet, Obstacles, expand)
 
-X_CUT = 40.0
 L_STIFFNESS, L_DAMPING, L_SMOOTHING, L_EPS, L_RADIUS = range(5)
 N_LAW = 5
 FAR_AWAY = 1e6       # where unused FEM slots put their peg
@@ -147,21 +146,13 @@ def clearly_out_of_range(rx, ry, rz, data, start, law, slack=0.0):
 
 
 @numba.njit(cache=True)
-def pressure_and_slopes(elastic, damping_term):
-    """(N, ∂N/∂E, ∂N/∂D): the normal pressure of :func:`contact_force` from its elastic part ``E = k δ φ``
-    and dashpot part ``D = c_o σ (ν·V)`` (real; :func:`fem_rod.physics.contact_pressure.contact_pressure_slopes`),
-    the one place the slopes' chain rule reads the pressure law."""
-    return contact_pressure_slopes(elastic, damping_term)
-
-
-@numba.njit(cache=True)
 def contact_force_slopes(r, v, record, law, force, d_force_dr, d_force_dv):
     """Add F_o of one obstacle (:func:`contact_force`) to ``force`` (3) and its analytic slopes ∂F/∂r, ∂F/∂v
     to ``d_force_dr``, ``d_force_dv`` (3×3) at one point (real r, v; nothing beyond the contact range).
 
     With ``x = -g/δ``, ``∂g/∂r = ν``, ``J = ∂ν/∂r`` (``(I - ν νᵀ)/ρ`` in the plane for a peg, 0 for a wall):
     ``∂E/∂r = -k σ ν``, ``∂(ν·V)/∂r = J V``, ``∂D/∂r = c_o (-σ'/δ (ν·V) ν + σ J V)``, ``∂D/∂V = c_o σ ν``,
-    ``p = N(E, D)`` (:func:`pressure_and_slopes`), the slip ``w = V - (ν·V) ν``, ``f = -μ E w/s``,
+    ``p = N(E, D)`` (:func:`fem_rod.physics.contact_pressure.contact_pressure_slopes`), the slip ``w = V - (ν·V) ν``, ``f = -μ E w/s``,
     ``s = sqrt(|w|² + ε_o²)``; ``F = p ν + f``. Checked against the complex step in tests/test_obstacles.py."""
     rod_radius = law[L_RADIUS]
     gap, nx, ny, nz = gap_and_normal(r[0], r[1], r[2], record, rod_radius)
@@ -178,7 +169,7 @@ def contact_force_slopes(r, v, record, law, force, d_force_dr, d_force_dv):
     stiffness, damping, mu = law[L_STIFFNESS], law[L_DAMPING], record[R_FRICTION]
     elastic = stiffness * delta * phi
     approach = nx * v[0] + ny * v[1] + nz * v[2]
-    pressure, dp_de, dp_dd = pressure_and_slopes(elastic, damping * approach * sigma)
+    pressure, dp_de, dp_dd = contact_pressure_slopes(elastic, damping * approach * sigma)
     # J V (J is symmetric, zero outside the plane's 2×2 block for a peg)
     jv0 = inverse_rho * (v[0] - nx * (nx * v[0] + ny * v[1]))
     jv1 = inverse_rho * (v[1] - ny * (nx * v[0] + ny * v[1]))

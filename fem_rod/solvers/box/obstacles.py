@@ -149,7 +149,7 @@ class BoxObstacles:
         if self._coarse is None or self._moved(mid, half, self._coarse_at) + step > self._coarse_at[2]:
             self._build(mid, half, KEPT_STEPS * step)
         fine = np.empty_like(self._coarse)
-        width = step_candidates(self._coarse, np.ascontiguousarray(mid), half, self.set.records, self.set.n_pegs,
+        width = step_candidates(self._coarse, mid, half, self.set.records, self.set.n_pegs,
                                 self.rod_radius + self.g_cut + step, fine)
         self._listed_at = (mid, half, step)
         self.width = max(1, width)
