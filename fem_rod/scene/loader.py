@@ -20,7 +20,6 @@ default, or is absent if optional; ``--set ground=none``: no ground).
 from __future__ import annotations
 
 import copy
-import difflib
 import math
 import tomllib
 from pathlib import Path
@@ -29,6 +28,7 @@ from typing import Any, Iterable, Mapping, Optional
 import annotated_types
 from pydantic import BaseModel, ValidationError
 
+from fem_rod.scene.errors import SceneError, suggest as _suggest
 from fem_rod.scene.model import Scene
 from fem_rod.scene.units import SI_UNITS, SceneSI, si_equivalent, si_to_dimensionless
 
@@ -74,19 +74,6 @@ class _Unset:
 
 
 UNSET = _Unset()
-
-
-class SceneError(ValueError):
-    """Invalid scene input; ``problems`` holds one readable line per fault."""
-
-    def __init__(self, problems: Iterable[str], source: str = "scene"):
-        self.problems = list(problems)
-        self.source = source
-        super().__init__(f"{source}: " + "; ".join(self.problems))
-
-    def __str__(self) -> str:
-        lines = "\n".join(f"  - {p}" for p in self.problems)
-        return f"invalid {self.source}:\n{lines}"
 
 
 def load_scene(source: str | Path | Mapping[str, Any], overrides: Iterable[str] = ()) -> Scene:
@@ -454,8 +441,3 @@ def _bounds_text(model: type[BaseModel], loc: tuple[str, ...]) -> str:
     lo = f"{low[1]:g} {'<' if low[0] == '>' else '<='} " if low is not None else ""
     hi = f" {high[0]} {high[1]:g}" if high is not None else ""
     return f" (allowed: {lo}value{hi})"
-
-
-def _suggest(name: str, options: Iterable[str]) -> str:
-    close = difflib.get_close_matches(name, list(options), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
