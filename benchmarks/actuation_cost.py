@@ -18,13 +18,18 @@ from pathlib import Path
 import numpy as np
 
 from fem_rod.control import OpenLoopController
-from fem_rod.physics.actuation import wave
+from fem_rod.physics.actuation import as_components, component_value
 from fem_rod.scene import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
 from fem_rod.solvers.hooks import Hooks
 
 SCENES = Path(__file__).resolve().parents[1] / "demos" / "scenes"
+
+
+def wave(act, s, t):
+    """a(s, t) of the scene's single wave (about b)."""
+    return sum(component_value(c, s, t, act.period, False)[0] for c in as_components(act) if c.axis == "b")
 
 
 def _kymograph(folder: Path, act) -> str:

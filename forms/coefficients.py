@@ -49,34 +49,14 @@ class Inertia:
 
 
 @dataclass(frozen=True)
-class Friction:
-    """Ground friction (MODEL.md §4) and, in 3D, the plane's viscous support ``c``."""
-
-    kappa2: Any
-    kappa1_forward: Any
-    kappa1_backward: Any
-    eps_v: Any
-    support_damping: Any = None
-
-
-@dataclass(frozen=True)
 class Muscles:
-    """The actuation (MODEL.md §5, docs/actuation.md), two parts that add up.
+    """The actuation (MODEL.md §5, docs/actuation.md): the active moment ``active`` and the torque density
+    ``torque`` per unstretched length as fields of local components (the b component in the plane), set
+    every step from the one numpy evaluation of the summed actuation (waves, tables, controllers, Python
+    callables; zero without any)."""
 
-    The single wave of an ``[actuation]`` table: the wave ``wave`` (a coefficient) and the run-time
-    selectors of its mode (``moment_scale``, ``torque_scale``) and axis (``out_of_plane``), as it
-    always was (so that those scenes keep their results to the bit). Everything else (a list of
-    components, tables, controllers, Python callables): the active moment ``active`` and the torque
-    density ``torque`` per unstretched length as fields, local components (the b component in the
-    plane), set every step from the one numpy evaluation of the summed actuation. They are ``None``
-    (no term in the form) for the single wave and for no actuation."""
-
-    wave: Any
-    moment_scale: Any
-    torque_scale: Any
-    out_of_plane: Any = None
-    active: Any = None
-    torque: Any = None
+    active: Any
+    torque: Any
 
 
 @dataclass(frozen=True)
@@ -104,7 +84,6 @@ class RodCoefficients:
     material: Material
     inertia: Inertia
     gravity: Any                                   # body force per unit mass (zero vector: none)
-    friction: Optional[Friction] = None
     muscles: Optional[Muscles] = None
     ends: Optional[tuple[EndLoad, EndLoad]] = None  # (tail, head)
     external: Optional[ExternalLoads] = None

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import ufl
 
-from fem_rod.physics.contact_pressure import E_FLOOR, NO_PULL_WIDTH, X_CUT
+from fem_rod.constants import E_FLOOR, NO_PULL_WIDTH, X_CUT
+from fem_rod.forms.smooth import softplus_and_logistic
 
 
 def contact_pressure(elastic, damping_term):
@@ -20,7 +21,5 @@ def contact_pressure(elastic, damping_term):
     touching = ufl.gt(elastic, E_FLOOR)
     width = NO_PULL_WIDTH * ufl.conditional(touching, elastic, 1.0)
     x = (elastic - damping_term) / width
-    clamped = ufl.max_value(ufl.min_value(x, X_CUT), -X_CUT)
-    smooth = width * ufl.ln(1.0 + ufl.exp(clamped))
-    inside = ufl.conditional(ufl.ge(x, X_CUT), elastic - damping_term, ufl.conditional(ufl.le(x, -X_CUT), 0.0, smooth))
+    inside = ufl.conditional(ufl.ge(x, X_CUT), elastic - damping_term, width * softplus_and_logistic(x)[0])
     return ufl.conditional(touching, inside, 0.0)

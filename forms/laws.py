@@ -9,7 +9,6 @@ pair pointwise.
   derivative stay finite for every argument);
 * :func:`in_plane_normal`: the 3D contact normal ``k × τ/|k × τ|``;
 * :func:`strain_law`, :func:`elastic_moment`: MODEL.md §3, :mod:`fem_rod.physics.material`;
-* :func:`muscle_couple`: MODEL.md §5, :func:`fem_rod.physics.actuation.muscle_loads`.
 
 Pure UFL: no mesh, no PETSc.
 """
@@ -17,24 +16,14 @@ from __future__ import annotations
 
 import ufl
 
-from fem_rod.physics.friction import SWITCH_CLAMP
+from fem_rod.forms.smooth import tanh_step
 
 
-def forward_backward_switch(x):
-    """H(x) = (1 + tanh x̄)/2, x̄ = x clamped to [-SWITCH_CLAMP, SWITCH_CLAMP]."""
-    clamped = ufl.max_value(ufl.min_value(x, SWITCH_CLAMP), -SWITCH_CLAMP)
-    return 0.5 * (1.0 + ufl.tanh(clamped))
-
-
-def coulomb_friction(v_t, v_n, friction):
-    """(F_τ, F_n) per stretched length for local velocity components (MODEL.md §4).
-
-    ``friction``: a :class:`~fem_rod.forms.coefficients.Friction` (κ2, κ_f, κ_b, ε_v).
-    """
-    speed = ufl.sqrt(v_t ** 2 + v_n ** 2 + friction.eps_v ** 2)
-    ratio = friction.kappa1_backward + (friction.kappa1_forward - friction.kappa1_backward) * \
-        forward_backward_switch(v_t / friction.eps_v)
-    return -friction.kappa2 * ratio * v_t / speed, -friction.kappa2 * v_n / speed
+def coulomb_friction(v_t, v_n, kappa2, kappa_forward, kappa_backward, eps_v):
+    """(F_τ, F_n) for the local velocity components and the normal load ``kappa2`` (:mod:`fem_rod.physics.friction`)."""
+    speed = ufl.sqrt(v_t ** 2 + v_n ** 2 + eps_v ** 2)
+    ratio = kappa_backward + (kappa_forward - kappa_backward) * tanh_step(v_t / eps_v)
+    return -kappa2 * ratio * v_t / speed, -kappa2 * v_n / speed
 
 
 def in_plane_normal(tangent):
@@ -56,16 +45,3 @@ def elastic_moment(stiffness, curvature, curvature_rate, natural_curvature, alph
     if ufl.rank(measure) == 0:
         return stiffness * measure
     return ufl.elem_mult(stiffness, measure)
-
-
-def muscle_couple(wave, muscles, axis):
-    """(M_act, Q): the active moment and the torque density of the wave about ``axis`` (MODEL.md §5).
-
-    ``muscles``: a :class:`~fem_rod.forms.coefficients.Muscles` whose ``moment_scale`` (1 for
-    an active moment, EI for a preferred curvature, else 0) and ``torque_scale`` (1 for a
-    torque, else 0) select the mode at run time.
-    """
-    active, torque = muscles.moment_scale * wave * axis, muscles.torque_scale * wave * axis
-    if muscles.active is not None:   # composed actuation: the summed fields (docs/actuation.md §5)
-        active, torque = active + muscles.active, torque + muscles.torque
-    return active, torque

@@ -1,7 +1,7 @@
 """The obstacles' force in UFL: the FEM twin of :func:`fem_rod.physics.obstacles.contact_force` (docs/obstacles.md).
 
 The obstacles near each node sit in ``K`` slots of one vector P1 function (``slots``, 9 values
-a slot in the record layout of :mod:`fem_rod.scene.obstacles`: kind, point, normal, radius,
+a slot in the record layout of :mod:`fem_rod.constants`: kind, point, normal, radius,
 μ), refreshed from the cKDTree before every assembly (:mod:`fem_rod.solvers.fem.obstacles`);
 unused slots hold a peg ``FAR_AWAY`` from the body (exactly no force: beyond the clamp). With the
 vertex rule of the environment term the slot values are exact at the nodes. ``K`` is fixed
@@ -18,17 +18,14 @@ from typing import Any
 
 import ufl
 
+from fem_rod.constants import N_RECORD, OBSTACLE_SLOTS, R_FRICTION, R_KIND, R_NX, R_NY, R_NZ, R_RADIUS, R_X, R_Y, R_Z
 from fem_rod.forms.contact_pressure import contact_pressure
-from fem_rod.physics.contact_pressure import X_CUT
-
-OBSTACLE_SLOTS = 4
-RECORD = 9              # fem_rod.scene.obstacles.N_RECORD
-R_KIND, R_X, R_Y, R_Z, R_NX, R_NY, R_NZ, R_RADIUS, R_FRICTION = range(RECORD)
+from fem_rod.forms.smooth import softplus_and_logistic
 
 
 @dataclass(frozen=True)
 class ObstacleCoefficients:
-    """The law's constants and the slot function (``RECORD * OBSTACLE_SLOTS`` components a node)."""
+    """The law's constants and the slot function (``N_RECORD * OBSTACLE_SLOTS`` components a node)."""
 
     stiffness: Any
     damping: Any
@@ -38,18 +35,9 @@ class ObstacleCoefficients:
     slots: Any
 
 
-def _clamped_softplus_and_logistic(x):
-    """(φ, σ) as the numba kernel: 0 below -X_CUT, (x, 1) above X_CUT, ln(1 + eˣ) and its slope between."""
-    inside = ufl.And(ufl.gt(x, -X_CUT), ufl.lt(x, X_CUT))
-    ex = ufl.exp(ufl.conditional(inside, x, 0.0))
-    phi = ufl.conditional(ufl.le(x, -X_CUT), 0.0, ufl.conditional(ufl.ge(x, X_CUT), x, ufl.ln(1.0 + ex)))
-    sigma = ufl.conditional(ufl.le(x, -X_CUT), 0.0, ufl.conditional(ufl.ge(x, X_CUT), 1.0, ex / (1.0 + ex)))
-    return phi, sigma
-
-
 def slot_force(r, v, c: ObstacleCoefficients, slot: int):
     """F_o of the obstacle in one slot (force per stretched length, a 3-vector)."""
-    base = RECORD * slot
+    base = N_RECORD * slot
     field = lambda i: c.slots[base + i]  # noqa: E731
     point = ufl.as_vector((field(R_X), field(R_Y), field(R_Z)))
     offset = r - point
@@ -59,7 +47,7 @@ def slot_force(r, v, c: ObstacleCoefficients, slot: int):
     wall_normal = ufl.as_vector((field(R_NX), field(R_NY), field(R_NZ)))
     normal = ufl.as_vector([ufl.conditional(wall, wall_normal[i], horizontal[i] / rho) for i in range(3)])
     gap = ufl.conditional(wall, ufl.dot(offset, wall_normal), rho - field(R_RADIUS)) - c.rod_radius
-    phi, sigma = _clamped_softplus_and_logistic(-gap / c.smoothing)
+    phi, sigma = softplus_and_logistic(-gap / c.smoothing)
     elastic = c.stiffness * c.smoothing * phi
     approach = ufl.dot(normal, v)
     pressure = contact_pressure(elastic, c.damping * approach * sigma)

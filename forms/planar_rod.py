@@ -13,27 +13,26 @@ the residual is the sum of the terms below, each one function of this module::
     moment_law            ∫ (M - EI (θ' - κ0 + α θ̇') + M_act) δM      (α term: damped rods)
     moment_balance        ∫ M δθ' - e^pT (τ × N)·k δθ
     muscle_torque         - ∫ e^pQ Q δθ
-    ground_friction       - ∫ e f·δr                                  (MODEL.md §4)
     gravity               - ∫ m g·δr
     end_loads             - Σ_ends (F·δr + M_e δθ)                     (point terms at the end vertices)
     external_loads        - ∫ f_ext·δr + q_ext δθ
-    environment           - ∫ (f·δr + q_z δθ) dv                      (docs/environment.md; only with one)
+    environment           - ∫ (f·δr + q_z δθ)                         (the ground, a medium, obstacles)
 
 ``(pT, pQ) = (1, 0)`` (Kirchhoff) or ``(3, 2)`` (Tjavaras, the box method's default).
 Free ends are natural (``N = M = 0``); an end load makes ``N(1) = F_head``,
 ``N(0) = -F_tail`` and likewise for ``M``. Dead loads have constant global components,
-follower loads ``F_τ τ(θ) + F_n n(θ)`` turn with the end. The actuation wave ``w``
-gives ``M_act = c_M w`` and ``Q = c_Q w`` (:func:`fem_rod.forms.laws.muscle_couple`).
+follower loads ``F_τ τ(θ) + F_n n(θ)`` turn with the end. The muscles' active moment ``M_act``
+and torque density ``Q`` are fields (:func:`fem_rod.physics.actuation.muscle_loads`).
 Held ends are Dirichlet conditions the solver imposes.
 
 Time enters through the BDF rule ``ẏ = a0 y + h_y`` (``h_y`` the history part of the
 previous levels, a coefficient) for the position, the velocity ``v = ṙ``
 (acceleration ``a = a0 v + h_v``), the angle and the strain. A family a scene does not
-name (ground, muscles, end loads, extra loads) is ``None`` in the coefficients and its
+name (surroundings, muscles, end loads, extra loads) is ``None`` in the coefficients and its
 term is not built, and an inextensible rod has no strain field (:class:`PlanarRodModel`).
 Everything else is a coefficient value, read at run time: the damping (``α = 0`` makes
 its term vanish), the powers, the natural curvature, the rotary inertia, the end loads,
-the actuation mode. One compiled form then serves many scenes (issue 10 §5).
+the actuation. One compiled form then serves many scenes.
 
 No mesh and no PETSc are imported; the Jacobian is ``ufl.derivative`` of the residual.
 """
@@ -46,7 +45,7 @@ import ufl
 
 from fem_rod.forms.coefficients import HEAD, TAIL, Measures, RodCoefficients
 from fem_rod.forms.environment import planar_environment_term
-from fem_rod.forms.laws import coulomb_friction, elastic_moment, muscle_couple, strain_law
+from fem_rod.forms.laws import elastic_moment, strain_law
 
 # Order of the fields in the mixed space.
 POSITION, ANGLE, FORCE, MOMENT, STRAIN = range(5)
@@ -149,7 +148,7 @@ def moment_law(x: PlanarState, v, c: RodCoefficients, model: PlanarRodModel, m: 
                              material.alpha)
     law = x.moment - elastic
     if c.muscles is not None:
-        law += muscle_couple(c.muscles.wave, c.muscles, 1.0)[0]
+        law += c.muscles.active
     return law * v[MOMENT] * m.dx
 
 
@@ -163,16 +162,7 @@ def muscle_torque(x: PlanarState, v, c: RodCoefficients, model: PlanarRodModel, 
     """- ∫ e^pQ Q δθ: the muscles' torque density (MODEL.md §5)."""
     if c.muscles is None:
         return 0
-    torque = muscle_couple(c.muscles.wave, c.muscles, 1.0)[1]
-    return -x.stretch ** c.material.moment_powers[1] * torque * v[ANGLE] * m.dx
-
-
-def ground_friction(x: PlanarState, v, c: RodCoefficients, model, m: Measures):
-    """- ∫ (1+ε) f·δr: regularised anisotropic Coulomb friction per stretched length (MODEL.md §4)."""
-    if c.friction is None:
-        return 0
-    f_t, f_n = coulomb_friction(ufl.dot(x.velocity, x.tangent), ufl.dot(x.velocity, normal(x.theta)), c.friction)
-    return -x.stretch * ufl.dot(f_t * x.tangent + f_n * normal(x.theta), v[POSITION]) * m.dx
+    return -x.stretch ** c.material.moment_powers[1] * c.muscles.torque * v[ANGLE] * m.dx
 
 
 def gravity(x: PlanarState, v, c: RodCoefficients, model, m: Measures):
@@ -200,14 +190,14 @@ def external_loads(x: PlanarState, v, c: RodCoefficients, model, m: Measures):
 
 
 def environment(x: PlanarState, v, c: RodCoefficients, model, m: Measures):
-    """- ∫ (f·δr + q_z δθ) dv: the environment's load at the nodes (forms/environment.py); none without one."""
+    """- ∫ (f·δr + q_z δθ): the load of the surroundings (forms/environment.py); none without any."""
     if c.environment is None:
         return 0
     return planar_environment_term(x, v, c, POSITION, ANGLE, m)
 
 
 TERMS = (inertia, rotary_inertia, internal_force, kirchhoff_constraint, axial_law, moment_law, moment_balance,
-         muscle_torque, ground_friction, gravity, end_loads, external_loads, environment)
+         muscle_torque, gravity, end_loads, external_loads, environment)
 
 
 def planar_rod_residual(u, v, past: History, c: RodCoefficients, model: PlanarRodModel, measures: Measures):

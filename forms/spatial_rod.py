@@ -17,18 +17,17 @@ residual is the sum of the terms below, each one function of this module::
     moment_balance        ∫ (R m)·δψ' - e^pT (τ × N)·δψ
     muscle_torque         - ∫ e^pQ Q·δψ
     unit_norm             ∫ (q·q - 1) δλ + λ q·δq   (vertex rule)
-    ground_friction       - ∫ e f·δr, with the plane's support - c V_z k  (MODEL.md §4)
     gravity               - ∫ m g·δr
     end_loads             - Σ_ends (F·δr + M_e·δφ)                       (point terms at the end vertices)
     external_loads        - ∫ f_ext·δr + q_ext·δψ
-    environment           - ∫ (f·δr + q·δψ) dv                         (docs/environment.md; only with one)
+    environment           - ∫ (f·δr + q·δψ)                            (the ground, a medium, obstacles)
 
-``(pT, pQ) = (1, 0)`` (Kirchhoff) or ``(3, 2)`` (Tjavaras). The actuation wave ``w`` acts
-about ``d = (0, a, 1)`` (local; ``a = actuation.out_of_plane``): ``M_act = c_M w d`` and
-``Q = c_Q w R d`` (:func:`fem_rod.forms.laws.muscle_couple`). The polar inertia ``J``
+``(pT, pQ) = (1, 0)`` (Kirchhoff) or ``(3, 2)`` (Tjavaras). The muscles' active moment
+``M_act`` and torque density ``Q_loc`` are fields of local components
+(:func:`fem_rod.physics.actuation.muscle_loads`), ``Q = R Q_loc``. The polar inertia ``J``
 fixes the torsion gauge (``docs/box_method.md``); ``I_b = body.bending_inertia`` (0 by
-default, the paper's rod) makes a Rayleigh rod. ``f`` is the friction law with the
-in-plane normal ``k × τ/|k × τ|``. Free ends are natural (``N = 0``, ``m = 0``); end
+default, the paper's rod) makes a Rayleigh rod. ``(f, q)`` is the load of the surroundings
+(:mod:`fem_rod.forms.environment`). Free ends are natural (``N = 0``, ``m = 0``); end
 loads are point terms (dead: global components; follower: the end's local frame).
 
 Rotations between the nodes are the geodesics of :mod:`fem_rod.forms.quaternion`, so the
@@ -59,11 +58,10 @@ import ufl
 from fem_rod.forms import quaternion as quat
 from fem_rod.forms.coefficients import HEAD, TAIL, Measures, RodCoefficients
 from fem_rod.forms.environment import spatial_environment_term
-from fem_rod.forms.laws import coulomb_friction, elastic_moment, in_plane_normal, muscle_couple, strain_law
+from fem_rod.forms.laws import elastic_moment, strain_law
 
 # Order of the fields in the mixed space.
 POSITION, QUATERNION, NORM_MULTIPLIER, FORCE, MOMENT, STRAIN = range(6)
-E1, K_AXIS = ufl.as_vector((1.0, 0.0, 0.0)), ufl.as_vector((0.0, 0.0, 1.0))
 
 
 @dataclass(frozen=True)
@@ -177,11 +175,6 @@ def axial_law(x: SpatialState, v: SpatialTests, c: RodCoefficients, model: Spati
     return strain_law(x.strain, x.strain_rate, ufl.dot(x.force, x.tangent), c.material) * v.strain * m.dx
 
 
-def muscle_axis(c: RodCoefficients):
-    """Local components d = (0, a, 1) of the axis the wave acts about."""
-    return ufl.as_vector((0.0, c.muscles.out_of_plane, 1.0))
-
-
 def moment_law(x: SpatialState, v: SpatialTests, c: RodCoefficients, model: SpatialRodModel, m: Measures):
     """∫ (m - K (Ω - Ω0 + α Ω̇) + M_act)·δm: bending and torsion (local components)."""
     material = c.material
@@ -189,7 +182,7 @@ def moment_law(x: SpatialState, v: SpatialTests, c: RodCoefficients, model: Spat
     law = x.moment - elastic_moment(stiffness, x.curvature, x.curvature_rate, material.natural_curvature,
                                     material.alpha)
     if c.muscles is not None:
-        law += muscle_couple(c.muscles.wave, c.muscles, muscle_axis(c))[0]
+        law += c.muscles.active
     return ufl.dot(law, v.moment) * m.dx
 
 
@@ -200,26 +193,16 @@ def moment_balance(x: SpatialState, v: SpatialTests, c: RodCoefficients, model: 
 
 
 def muscle_torque(x: SpatialState, v: SpatialTests, c: RodCoefficients, model: SpatialRodModel, m: Measures):
-    """- ∫ e^pQ Q·δψ, Q = c_Q w R d: the muscles' torque density (MODEL.md §5)."""
+    """- ∫ e^pQ Q·δψ, Q = R Q_loc: the muscles' torque density (MODEL.md §5)."""
     if c.muscles is None:
         return 0
-    torque = ufl.dot(x.frame, muscle_couple(c.muscles.wave, c.muscles, muscle_axis(c))[1])
+    torque = ufl.dot(x.frame, c.muscles.torque)
     return -x.stretch ** c.material.moment_powers[1] * ufl.dot(torque, v.rotation) * m.dx
 
 
 def unit_norm(x: SpatialState, v: SpatialTests, c, model, m: Measures):
     """∫ (q·q - 1) δλ + λ q·δq at the nodes: the unit quaternion, λ its multiplier."""
     return ((ufl.dot(x.q, x.q) - 1.0) * v.multiplier + x.multiplier * ufl.dot(x.q, v.q)) * m.dv
-
-
-def ground_friction(x: SpatialState, v: SpatialTests, c: RodCoefficients, model, m: Measures):
-    """- ∫ (1+ε) (f - c V_z k)·δr: friction with the in-plane normal (MODEL.md §4) and the plane's support."""
-    if c.friction is None:
-        return 0
-    normal = in_plane_normal(x.tangent)
-    f_t, f_n = coulomb_friction(ufl.dot(x.velocity, x.tangent), ufl.dot(x.velocity, normal), c.friction)
-    force = f_t * x.tangent + f_n * normal - c.friction.support_damping * x.velocity[2] * K_AXIS
-    return -x.stretch * ufl.dot(force, v.r) * m.dx
 
 
 def gravity(x: SpatialState, v: SpatialTests, c: RodCoefficients, model, m: Measures):
@@ -250,14 +233,14 @@ def external_loads(x: SpatialState, v: SpatialTests, c: RodCoefficients, model, 
 
 
 def environment(x: SpatialState, v: SpatialTests, c: RodCoefficients, model, m: Measures):
-    """- ∫ (f·δr + q·δψ) dv: the environment's load at the nodes (forms/environment.py); none without one."""
+    """- ∫ (f·δr + q·δψ): the load of the surroundings (forms/environment.py); none without any."""
     if c.environment is None:
         return 0
     return spatial_environment_term(x, v, c, m)
 
 
 TERMS = (inertia, rotary_inertia, internal_force, kirchhoff_constraint, axial_law, moment_law, moment_balance,
-         muscle_torque, unit_norm, ground_friction, gravity, end_loads, external_loads, environment)
+         muscle_torque, unit_norm, gravity, end_loads, external_loads, environment)
 
 
 def spatial_rod_residual(u, v, past: History, c: RodCoefficients, model: SpatialRodModel, measures: Measures):

@@ -25,12 +25,13 @@ def make_scene(overrides=(), **sections):
     return load_scene({"units": "dimensionless", **sections}, overrides)
 
 
-def box_jacobians(assemble, y, args, par, bands, h=1e-6):
-    """(analytic, central-difference) dense Jacobians of a box assembly ``assemble(y, *args, par, ab, rhs, jac)``
-    whose Jacobian is in LAPACK band storage (``bands`` = (kl, ku))."""
+def box_jacobians(assemble, y, args, par, bands, surroundings=(None, None, None, None), h=1e-6):
+    """(analytic, central-difference) dense Jacobians of a box assembly ``assemble(y, inputs, ab, rhs, jac)``,
+    ``inputs = (*args, par, *surroundings)``, whose Jacobian is in LAPACK band storage (``bands`` = (kl, ku))."""
+    inputs = (*args, par, *surroundings)
     size, offset = y.size, bands[0] + bands[1]
     ab, rhs = np.zeros((size, 2 * bands[0] + bands[1] + 1)), np.zeros(size)
-    assemble(y, *args, par, ab, rhs, True)
+    assemble(y, inputs, ab, rhs, True)
     analytic = np.zeros((size, size))
     for col in range(size):
         for row in range(max(0, col - bands[1]), min(size, col + bands[0] + 1)):
@@ -40,10 +41,28 @@ def box_jacobians(assemble, y, args, par, bands, h=1e-6):
         yp, ym = y.copy().ravel(), y.copy().ravel()
         yp[col] += h
         ym[col] -= h
-        assemble(yp.reshape(y.shape), *args, par, ab, plus, False)
-        assemble(ym.reshape(y.shape), *args, par, ab, minus, False)
+        assemble(yp.reshape(y.shape), inputs, ab, plus, False)
+        assemble(ym.reshape(y.shape), inputs, ab, minus, False)
         differences[:, col] = (plus - minus) / (2 * h)
     return analytic, differences
+
+
+def single_wave(actuation, s, t):
+    """a(s, t) of an ``[actuation]`` table's wave about b: its components' values summed."""
+    from fem_rod.physics.actuation import as_components, component_value
+
+    return sum(component_value(c, np.asarray(s, float), t, actuation.period, False)[0]
+               for c in as_components(actuation) if c.axis == "b")
+
+
+def flat_ground(n_cells, dim=2, **ground):
+    """The box rows' surroundings of a flat, uniform ground ``[ground]`` (keys of the scene's table):
+    ``(env_par, fields, cells, None)``."""
+    from fem_rod.physics.environment import CELL_FREE, environment_parameters
+
+    scene = make_scene(dim=dim, body={"EI": 1.0}, ground=ground)
+    env_par, fields = environment_parameters(scene)
+    return env_par, fields, np.zeros((n_cells, CELL_FREE)), None
 
 
 @pytest.fixture

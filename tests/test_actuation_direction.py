@@ -16,10 +16,10 @@ from scipy.integrate import trapezoid
 
 from fem_rod.observables import measure_gait
 from fem_rod.observables.gait import bending_curvature
-from fem_rod.physics.actuation import travel_sign, wave
+from fem_rod.physics.actuation import travel_sign
 from fem_rod.protocols import measure_run
 from fem_rod.scene import load_scene
-from tests.conftest import SCENES, make_scene
+from tests.conftest import SCENES, make_scene, single_wave as wave
 from tests.test_observables import serpentine
 
 NOMINAL = SCENES / "nominal.toml"

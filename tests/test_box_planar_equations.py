@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from fem_rod.solvers.box import planar_equations as eq
+from fem_rod.solvers.box.environment import planar_scratch
 from fem_rod.time_schemes import SCHEMES
-from tests.conftest import box_jacobians
+from tests.conftest import box_jacobians, flat_ground
 
 EA, EI, ALPHA, KAPPA2, KF, KB, EPSV = 50.0, 2.0, 0.3, 1.5, 0.4, 0.7, 0.2
 
@@ -63,8 +64,13 @@ def continuous_rows(s, t):
 def parameters(ds, c0):
     par = np.zeros(eq.N_PARAMS)
     par[[eq.P_DS, eq.P_C0, eq.P_MASS, eq.P_COMPLIANCE, eq.P_EI, eq.P_ALPHA]] = ds, c0, 1.0, 1 / EA, EI, ALPHA
-    par[[eq.P_KAPPA2, eq.P_KF, eq.P_KB, eq.P_EPSV, eq.P_GROUND, eq.P_PT, eq.P_PQ]] = KAPPA2, KF, KB, EPSV, 1, 3, 2
+    par[[eq.P_PT, eq.P_PQ]] = 3, 2
     return par
+
+
+def ground(n_cells):
+    """The rows' surroundings: the ground of the exact fields' friction."""
+    return flat_ground(n_cells, kappa2=KAPPA2, kappa1_forward=KF, kappa1_backward=KB, eps_v=EPSV)
 
 
 def box_rows_on_exact_fields(n_nodes, dt, scheme, t=0.4, reference=True):
@@ -77,9 +83,11 @@ def box_rows_on_exact_fields(n_nodes, dt, scheme, t=0.4, reference=True):
     par = parameters(s[1] - s[0], a0 / dt)
     rows = np.empty((n_nodes - 1, eq.N_FIELDS))
     out, jl, jr = np.empty(eq.N_FIELDS), np.empty((6, 6)), np.empty((6, 6))
+    env_par, programs, cells, _ = ground(n_nodes - 1)
+    scratch = planar_scratch()
     for k in range(n_nodes - 1):
         eq.box_rows(y[k], y[k + 1], history[k], history[k + 1], strain_history[k], strain_history[k + 1],
-                    0.0, 0.0, torque(s_mid[k], t), par, out, jl, jr, False)
+                    0.0, 0.0, torque(s_mid[k], t), par, out, jl, jr, False, env_par, programs, cells[k], scratch)
         rows[k] = out
     if not reference:
         return rows
@@ -107,8 +115,9 @@ def test_box_rows_converge_in_time_at_scheme_order(scheme, expected):
         assert order == pytest.approx(expected, abs=0.15), (row, errors[:, row])
 
 
-@pytest.mark.parametrize("alpha_axial,ground,powers", [(0.0, 1.0, (3, 2)), (0.2, 1.0, (1, 0)), (0.0, 0.0, (3, 2))])
-def test_analytic_jacobian_matches_finite_differences(alpha_axial, ground, powers):
+@pytest.mark.parametrize("alpha_axial,with_ground,powers", [(0.0, True, (3, 2)), (0.2, True, (1, 0)),
+                                                             (0.0, False, (3, 2))])
+def test_analytic_jacobian_matches_finite_differences(alpha_axial, with_ground, powers):
     rng = np.random.default_rng(3)
     n = 9
     y = rng.normal(size=(n, eq.N_FIELDS))
@@ -117,7 +126,8 @@ def test_analytic_jacobian_matches_finite_differences(alpha_axial, ground, power
     active = rng.normal(size=n)
     torque_mid = rng.normal(size=n - 1)
     par = parameters(1.0 / (n - 1), 37.0)
-    par[eq.P_ALPHA_AXIAL], par[eq.P_GROUND] = alpha_axial, ground
+    par[eq.P_ALPHA_AXIAL] = alpha_axial
     par[eq.P_PT], par[eq.P_PQ] = powers
-    J, fd = box_jacobians(eq.assemble, y, (history, strain_history, active, torque_mid), par, eq.BANDS)
+    surroundings = ground(n - 1) if with_ground else (None, None, None, None)
+    J, fd = box_jacobians(eq.assemble, y, (history, strain_history, active, torque_mid), par, eq.BANDS, surroundings)
     np.testing.assert_allclose(J, fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())

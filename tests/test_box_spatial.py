@@ -29,7 +29,7 @@ from fem_rod.solvers import make_solver
 from fem_rod.solvers.box import spatial_equations as eq
 from fem_rod.solvers.box.spatial import SpatialBoxSolver
 from fem_rod.time_schemes import SCHEMES
-from tests.conftest import SCENES, box_jacobians, make_scene
+from tests.conftest import SCENES, box_jacobians, flat_ground, make_scene
 
 EA, EI, GJ, ALPHA, KAPPA2, KF, KB, EPSV, J = 50.0, 2.0, 1.3, 0.3, 1.5, 0.4, 0.7, 0.2, 0.05
 
@@ -118,9 +118,14 @@ def parameters(ds, c0, powers=(3, 2)):
     par = np.zeros(eq.N_PARAMS)
     par[[eq.P_DS, eq.P_C0, eq.P_MASS, eq.P_COMPLIANCE]] = ds, c0, 1.0, 1 / EA
     par[[eq.P_EI, eq.P_GJ, eq.P_ALPHA]] = EI, GJ, ALPHA
-    par[[eq.P_KAPPA2, eq.P_KF, eq.P_KB, eq.P_EPSV, eq.P_GROUND, eq.P_PT, eq.P_PQ, eq.P_ROTARY]] = \
-        KAPPA2, KF, KB, EPSV, 1, *powers, J
+    par[[eq.P_PT, eq.P_PQ, eq.P_ROTARY]] = *powers, J
     return par
+
+
+def ground(n_cells):
+    """The rows' surroundings: the ground of the exact fields' friction (no support: the fields leave the plane)."""
+    return flat_ground(n_cells, dim=3, kappa2=KAPPA2, kappa1_forward=KF, kappa1_backward=KB, eps_v=EPSV,
+                       support_damping=0.0)
 
 
 def nodal_state(s, t):
@@ -147,8 +152,9 @@ def box_rows_on_exact_fields(n_nodes, dt, scheme, t=0.4, reference=True, powers=
     par = parameters(s[1] - s[0], a0 / dt, powers)
     size = n_nodes * eq.N_FIELDS
     ab, rhs = np.zeros((size, 2 * eq.BANDS[0] + eq.BANDS[1] + 1)), np.zeros(size)
-    eq.assemble(nodal_state(s, t), history, strain_history, beta_past, omega_coef, twist_history,
-                waves(ACTIVE_COEFFS, s, t), waves(TORQUE_COEFFS, s_mid, t), par, ab, rhs, False)
+    eq.assemble(nodal_state(s, t), (history, strain_history, beta_past, omega_coef, twist_history,
+                                    waves(ACTIVE_COEFFS, s, t), waves(TORQUE_COEFFS, s_mid, t), par,
+                                    *ground(n_nodes - 1)), ab, rhs, False)
     rows = rhs[eq.TAIL_ROWS:eq.TAIL_ROWS + eq.N_FIELDS * (n_nodes - 1)].reshape(n_nodes - 1, eq.N_FIELDS)
     if not reference:
         return rows
@@ -176,9 +182,9 @@ def test_box_rows_converge_in_time_at_scheme_order(scheme, expected):
     assert np.max(errors[:, 6:10]) < 1e-12
 
 
-@pytest.mark.parametrize("alpha_axial,ground,powers,rotary", [(0.0, 1.0, (3, 2), J), (0.2, 1.0, (1, 0), J),
-                                                               (0.0, 0.0, (3, 2), 0.0)])
-def test_complex_step_jacobian_matches_finite_differences(alpha_axial, ground, powers, rotary):
+@pytest.mark.parametrize("alpha_axial,with_ground,powers,rotary", [(0.0, True, (3, 2), J), (0.2, True, (1, 0), J),
+                                                                    (0.0, False, (3, 2), 0.0)])
+def test_complex_step_jacobian_matches_finite_differences(alpha_axial, with_ground, powers, rotary):
     rng = np.random.default_rng(5)
     n = 6
     y = rng.normal(size=(n, eq.N_FIELDS))
@@ -187,9 +193,9 @@ def test_complex_step_jacobian_matches_finite_differences(alpha_axial, ground, p
             y[None, :, eq.BETA] + 0.1 * rng.normal(size=(2, n, 4)), np.array([-60.0, 15.0]), rng.normal(size=n),
             rng.normal(size=(n, 3)), rng.normal(size=(n - 1, 3)))
     par = parameters(1.0 / (n - 1), 37.0)
-    par[eq.P_ALPHA_AXIAL], par[eq.P_GROUND], par[eq.P_ROTARY] = alpha_axial, ground, rotary
+    par[eq.P_ALPHA_AXIAL], par[eq.P_ROTARY] = alpha_axial, rotary
     par[eq.P_PT], par[eq.P_PQ] = powers
-    jac, fd = box_jacobians(eq.assemble, y, args, par, eq.BANDS)
+    jac, fd = box_jacobians(eq.assemble, y, args, par, eq.BANDS, ground(n - 1) if with_ground else (None,) * 4)
     np.testing.assert_allclose(jac, fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())
 
 

@@ -36,6 +36,8 @@ GRID_X, GRID_Y = np.linspace(-0.5, 1.5, 7), np.linspace(-1.0, 1.0, 5)
 GRID_TABLE = (1.0 + 0.5 * np.sin(3 * GRID_X[None, :] + 2 * GRID_Y[:, None]))
 
 ENVIRONMENTS = {
+    "flat default (planar)": (2, None),
+    "flat default (3D)": (3, None),
     "contact, terrain, patches, static, rolling, medium (3D)": (3, {
         "gravity": 4.0, "slope": 12.0, "uphill": 40.0,
         "contact": {"stiffness": 300.0, "damping": 7.0, "smoothing": 0.02, "at_surface": True},
@@ -53,16 +55,23 @@ ENVIRONMENTS = {
 
 
 def scene_of(dim, environment):
-    return make_scene([f"dim={dim}"], body={"radius": 0.02, "rotary_inertia": 2e-4}, ground=dict(GROUND),
-                      environment=environment)
+    """A scene with the test's ground and ``environment`` (None: no table, the flat default)."""
+    table = {} if environment is None else {"environment": environment}
+    return make_scene([f"dim={dim}"], body={"radius": 0.02, "rotary_inertia": 2e-4}, ground=dict(GROUND), **table)
 
 
 def literal(value):
     return ufl.as_ufl(float(value))
 
 
-def ufl_coefficients(par, program, xy) -> uenv.EnvironmentCoefficients:
-    """The FEM's coefficients of one point (literals), its fields expanded about the point itself."""
+def ufl_coefficients(par, program, xy, table=True) -> uenv.EnvironmentCoefficients:
+    """The FEM's coefficients of one point (literals), its fields expanded about the point itself; ``table``
+    False: the flat default's."""
+    support = literal(par[law.EP_SUPPORT]) if par[law.EP_DIM] == 3 else None
+    if not table:
+        return uenv.EnvironmentCoefficients(literal(par[law.EP_KAPPA2]), literal(par[law.EP_KF]),
+                                            literal(par[law.EP_KB]), literal(par[law.EP_EPSV]), support)
+
     def field(slot, fallback):
         offset = par[slot]
         if offset < 0:
@@ -78,17 +87,17 @@ def ufl_coefficients(par, program, xy) -> uenv.EnvironmentCoefficients:
     fields = uenv.EnvironmentFields(ufl.as_vector([float(xy[0]), float(xy[1])]), height, height_gradient,
                                     height_hessian, kappa2, kappa2_gradient, kf, kf_gradient, kb, kb_gradient)
     gravity = par[law.EP_GRAVITY]
-    return uenv.EnvironmentCoefficients(
+    environment_table = uenv.EnvironmentTable(
         ground=literal(par[law.EP_GROUND]), contact=literal(par[law.EP_CONTACT]),
         inverse_gravity=literal(1 / gravity if gravity > 0 else 0.0), gravity=literal(gravity),
         slope_sin=literal(par[law.EP_SLOPE_SIN]), slope_cos=literal(par[law.EP_SLOPE_COS]),
         uphill=ufl.as_vector((float(par[law.EP_UP_X]), float(par[law.EP_UP_Y]), 0.0)),
         stiffness=literal(par[law.EP_STIFFNESS]), damping=literal(par[law.EP_DAMPING]),
-        smoothing=literal(par[law.EP_SMOOTHING] or 1.0), support=literal(par[law.EP_SUPPORT]),
-        roll_radius=literal(par[law.EP_ROLL_RADIUS]), static_ratio=literal(par[law.EP_STATIC_RATIO]),
-        stribeck_speed=literal(par[law.EP_STRIBECK] or 1.0), eps_v=literal(par[law.EP_EPSV]),
+        smoothing=literal(par[law.EP_SMOOTHING] or 1.0), roll_radius=literal(par[law.EP_ROLL_RADIUS]),
+        static_ratio=literal(par[law.EP_STATIC_RATIO]), stribeck_speed=literal(par[law.EP_STRIBECK] or 1.0),
         C_t=literal(par[law.EP_C_T]), C_n=literal(par[law.EP_C_N]), fields=fields,
         roll_arm=literal(par[law.EP_ROLL_ARM]) if par[law.EP_DIM] == 3 else None)
+    return uenv.EnvironmentCoefficients(None, None, None, literal(par[law.EP_EPSV]), support, environment_table)
 
 
 def random_states(dim, par, program, count, seed):
@@ -120,7 +129,7 @@ def test_ufl_and_numba_laws_agree_pointwise(name):
     assert np.all(np.isfinite(force)) and np.abs(force).max() > 0.1
     for k in range(states[0].shape[0]):
         r, v, omega, tau, e = (np.asarray(a[k]) for a in states)
-        coefficients = ufl_coefficients(par, program, r[:2])
+        coefficients = ufl_coefficients(par, program, r[:2], environment is not None)
         f, q = uenv.environment_loads(ufl.as_vector(list(map(float, r))), ufl.as_vector(list(map(float, v))),
                                       ufl.as_vector(list(map(float, omega))), ufl.as_vector(list(map(float, tau))),
                                       literal(e), coefficients, dim)
@@ -136,13 +145,13 @@ def test_evaluating_each_subexpression_once_gives_ufls_own_values_to_the_bit():
         par, program = law.environment_parameters(scene_of(dim, environment))
         r, v, omega, tau, e = (np.asarray(a[0]) for a in random_states(dim, par, program, 1, seed=len(name)))
         f, q = uenv.environment_loads(*(ufl.as_vector(list(map(float, a))) for a in (r, v, omega, tau)),
-                                      literal(e), ufl_coefficients(par, program, r[:2]), dim)
+                                      literal(e), ufl_coefficients(par, program, r[:2], environment is not None), dim)
         components = [f[i] for i in range(3)] + [q[i] for i in range(3)]
         assert [ufl_value(c) for c in components] == [float(c(())) for c in components], name
 
 
-def test_without_an_environment_the_parameters_switch_everything_off():
-    par, program = law.environment_parameters(make_scene(ground=dict(GROUND)))
+def test_without_ground_or_environment_the_parameters_switch_everything_off():
+    par, program = law.environment_parameters(make_scene(body={"EI": 1.0}))
     assert par[law.EP_ON] == 0 and program.size == 1
     force, couple = law.environment_loads_at_nodes(np.ones((3, 3)), np.ones((3, 3)), np.ones((3, 3)),
                                                    np.eye(3), np.ones(3), par, program)
@@ -179,19 +188,26 @@ def test_the_contact_normal_force_never_pulls_and_is_the_spring_without_damping(
         np.testing.assert_allclose(normal[pressing], kelvin_voigt[pressing], rtol=1e-12, atol=1e-12)
 
 
-def test_the_carried_flat_ground_is_the_papers_friction_for_in_plane_tangents():
-    """docs/environment.md §3: with [environment] but nothing else, the law is MODEL.md §4 (planar)."""
-    from fem_rod.physics.friction import friction_forces
-
-    scene = scene_of(2, {})
-    par, program = law.environment_parameters(scene)
-    r, v, omega, tau, e = random_states(2, par, program, 40, seed=4)
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("environment", [None, {}], ids=["no table", "an empty table"])
+def test_the_carried_flat_ground_is_the_papers_friction(dim, environment):
+    """docs/environment.md §3: without a table, or with an empty one, the law is the paper's friction with
+    the normal load e κ2, along τ itself and the in-plane normal n̂ = k × τ/|k × τ| (tangents out of the plane
+    too), and in 3D the plane's support -e c V_z k: the formula written out here."""
+    par, program = law.environment_parameters(scene_of(dim, environment))
+    r, v, omega, tau, e = random_states(dim, par, program, 40, seed=4)
     force, couple = law.environment_loads_at_nodes(r, v, omega, tau, e, par, program)
     normal = np.column_stack([-tau[:, 1], tau[:, 0], np.zeros(len(e))])
-    f_t, f_n = friction_forces(np.einsum("ij,ij->i", v, tau), np.einsum("ij,ij->i", v, normal), GROUND["kappa2"],
-                               GROUND["kappa1_forward"], GROUND["kappa1_backward"], GROUND["eps_v"])
-    expected = e[:, None] * (f_t[:, None] * tau + f_n[:, None] * normal)
-    np.testing.assert_allclose(force, expected, rtol=1e-13, atol=1e-14)
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    v_t, v_n, eps = np.einsum("ij,ij->i", v, tau), np.einsum("ij,ij->i", v, normal), GROUND["eps_v"]
+    ratio = GROUND["kappa1_backward"] + (GROUND["kappa1_forward"] - GROUND["kappa1_backward"]) * (
+        1.0 + np.tanh(v_t / eps)) / 2.0
+    speed = np.sqrt(v_t ** 2 + v_n ** 2 + eps ** 2)
+    load = GROUND["kappa2"] * e
+    expected = (-load * ratio * v_t / speed)[:, None] * tau + (-load * v_n / speed)[:, None] * normal
+    if dim == 3:
+        expected[:, 2] -= e * 1000.0 * v[:, 2]   # the default support_damping
+    np.testing.assert_allclose(force, expected, rtol=1e-12, atol=1e-12)
     assert not couple.any()
 
 
@@ -281,13 +297,8 @@ def test_planar_box_rows_with_an_environment_have_the_finite_difference_jacobian
     cells = np.zeros((n - 1, law.CELL_FREE))
     cells[:, :2] = rng.normal(size=(n - 1, 2)) * 0.3
     par = parameters(1.0 / (n - 1), 37.0)
-    par[eq.P_GROUND] = 0.0
-
-    def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian):
-        eq.assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, env_par, program, cells)
-
     args = (rng.normal(size=(n, eq.N_FIELDS)), rng.normal(size=n) * 0.01, rng.normal(size=n), rng.normal(size=n - 1))
-    jac, fd = box_jacobians(assemble, y, args, par, eq.BANDS)
+    jac, fd = box_jacobians(eq.assemble, y, args, par, eq.BANDS, (env_par, program, cells, None))
     np.testing.assert_allclose(jac, fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())
     without = box_jacobians(eq.assemble, y, args, par, eq.BANDS)[0]
     assert np.abs(jac - without).max() > 0.1   # the environment is in the rows
@@ -311,12 +322,7 @@ def test_spatial_box_rows_with_an_environment_have_the_finite_difference_jacobia
             y[None, :, eq.BETA] + 0.1 * rng.normal(size=(2, n, 4)), np.array([-60.0, 15.0]), rng.normal(size=n),
             rng.normal(size=(n, 3)), rng.normal(size=(n - 1, 3)))
     par = parameters(1.0 / (n - 1), 37.0)
-    par[eq.P_GROUND] = 0.0
-
-    def assemble(*arguments):
-        eq.assemble(*arguments, env_par, program, cells)
-
-    jac, fd = box_jacobians(assemble, y, args, par, eq.BANDS)
+    jac, fd = box_jacobians(eq.assemble, y, args, par, eq.BANDS, (env_par, program, cells, None))
     np.testing.assert_allclose(jac, fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())
     without = box_jacobians(eq.assemble, y, args, par, eq.BANDS)[0]
     assert np.abs(jac - without).max() > 1e-2 * np.abs(without).max()

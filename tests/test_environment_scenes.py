@@ -129,7 +129,7 @@ def cell_drift(dt: float, periods: float = 2.0) -> np.ndarray:
         assert solver.try_step(step * dt).converged
         sample = solver.sample()
         velocity = 0.5 * (sample["V"][1:] + sample["V"][:-1])
-        local = solver._environment.cell_positions(solver._environment._cells, velocity, solver_c0(solver, dt, step))
+        local = solver._environment.cell_positions(solver._environment.cells, velocity, solver_c0(solver, dt, step))
         chain = solver._chain(solver._levels[0])
         drift.append(np.abs(local - 0.5 * (chain[1:] + chain[:-1])).max() / solver.ds)
     return np.array(drift)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fem_rod.physics.friction import friction_and_slopes, friction_forces
+from fem_rod.physics.friction import friction_and_slopes
 
 PARAMS = [(7.8, 0.3, 0.3, 1e-3), (2.0, 0.1, 0.9, 0.05), (1.0, 0.0, 0.0, 0.1)]
 
@@ -27,13 +27,13 @@ def test_slopes_match_finite_differences(kappa2, kf, kb, eps):
 
 def test_coulomb_limit_far_from_rest():
     # |V| >> ε_v: the force is κ2 times the friction ratio, against the motion.
-    ft, fn = friction_forces(np.array([2.0]), np.array([0.0]), 7.8, 0.4, 0.4, 1e-6)
-    assert ft[0] == pytest.approx(-7.8 * 0.4, rel=1e-9) and fn[0] == 0.0
-    ft, fn = friction_forces(np.array([0.0]), np.array([-3.0]), 7.8, 0.4, 0.4, 1e-6)
-    assert fn[0] == pytest.approx(7.8, rel=1e-9)
+    ft, fn = friction_and_slopes(2.0, 0.0, 7.8, 0.4, 0.4, 1e-6)[:2]
+    assert ft == pytest.approx(-7.8 * 0.4, rel=1e-9) and fn == 0.0
+    ft, fn = friction_and_slopes(0.0, -3.0, 7.8, 0.4, 0.4, 1e-6)[:2]
+    assert fn == pytest.approx(7.8, rel=1e-9)
 
 
 def test_forward_backward_selection():
-    forward = friction_forces(np.array([1.0]), np.array([0.0]), 1.0, 0.2, 0.8, 1e-4)[0][0]
-    backward = friction_forces(np.array([-1.0]), np.array([0.0]), 1.0, 0.2, 0.8, 1e-4)[0][0]
+    forward = friction_and_slopes(1.0, 0.0, 1.0, 0.2, 0.8, 1e-4)[0]
+    backward = friction_and_slopes(-1.0, 0.0, 1.0, 0.2, 0.8, 1e-4)[0]
     assert forward == pytest.approx(-0.2, rel=1e-6) and backward == pytest.approx(0.8, rel=1e-6)

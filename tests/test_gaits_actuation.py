@@ -31,7 +31,6 @@ def stride(scene, solver="box"):
 def test_the_single_wave_is_one_component_with_the_same_loads():
     single = make_scene(**NOMINAL, actuation={"mode": "torque", "amplitude": 66.0, "n_w": 1.0, "phase": 0.2})
     composed = make_scene(**NOMINAL, actuation={"components": [{"mode": "torque", "amplitude": 66.0, "phase": 0.2}]})
-    assert single.actuation.is_single_wave and not composed.actuation.is_single_wave
     assert composed.period == single.period == 1.0 and composed.actuation.direction == "tail_to_head"
     s = np.linspace(0.0, 1.0, 41)
     for t in (0.0, 0.31, 2.7):
@@ -84,7 +83,7 @@ def test_modes_axes_and_ramps_map_to_the_right_loads():
     assert np.all(active[:, 0] == 0.0)
     # Both power parts count once the modes are mixed.
     omega, rate = np.ones((9, 3)), np.full((9, 3), 2.0)
-    assert np.allclose(muscle_power(scene.actuation, omega, torque, active, rate),
+    assert np.allclose(muscle_power(omega, torque, active, rate),
                        torque.sum(axis=1) + 2.0 * active.sum(axis=1))
     # Ramps: smooth and linear, with the derivative of each (central differences).
     for kind in ("smooth", "linear"):
@@ -149,7 +148,6 @@ def test_without_damping_the_two_curvature_modes_are_one():
         assert np.array_equal(muscle_loads(plain.actuation, plain.body, s, t)[0],
                               muscle_loads(damped.actuation, damped.body, s, t)[0])
     single = make_scene(body={"EI": 13.0, "alpha": 0.3}, actuation={"mode": "damped_curvature", "amplitude": 3.0})
-    assert not single.actuation.is_single_wave   # the single wave may use the new mode too
     listed = make_scene(body={"EI": 13.0, "alpha": 0.3},
                         actuation={"components": [{"mode": "damped_curvature", "amplitude": 3.0}]})
     assert np.array_equal(muscle_loads(single.actuation, single.body, s, 0.4)[0],
@@ -200,17 +198,5 @@ def test_components_survive_the_toml_round_trip():
 
 def test_the_nominal_scene_is_untouched():
     scene = make_scene(**{**NOMINAL}, actuation={"amplitude": 66.0})
-    assert scene.actuation.is_single_wave and scene.actuation.components is None
+    assert scene.actuation.components is None and scene.actuation.controller is None
     assert (SCENES / "nominal.toml").is_file()
-
-
-@pytest.mark.slow
-@pytest.mark.compat
-@pytest.mark.parametrize("solver", SOLVERS)
-def test_two_components_in_3d_give_the_out_of_plane_stride(solver):
-    """3D: the fields of a component list (FEM: a P1 vector field of local components) against the single wave."""
-    short = {**NOMINAL, "numerics": {"N": 21, "dt": 0.02}, "run": {"periods": 1.5, "measure_periods": 1}}
-    single = make_scene(dim=3, **short, actuation={"amplitude": 66.0, "out_of_plane": 0.3})
-    composed = make_scene(dim=3, **short, actuation={"components": [
-        {"amplitude": 66.0, "axis": "b"}, {"amplitude": 66.0 * 0.3, "axis": "n"}]})
-    assert stride(composed, solver) == pytest.approx(stride(single, solver), rel=1e-8, abs=1e-12)

@@ -15,12 +15,11 @@ from scipy.integrate import trapezoid
 
 from fem_rod.control import OpenLoopController
 from fem_rod.observables.gait import centre_of_mass
-from fem_rod.physics.actuation import wave
 from fem_rod.report import summary
 from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
 from fem_rod.solvers.hooks import ActuationHook, ExplicitLoads, HookError, Hooks
-from tests.conftest import SOLVERS, make_scene
+from tests.conftest import SOLVERS, make_scene, single_wave as wave
 from tests.test_gaits_actuation import NOMINAL
 
 

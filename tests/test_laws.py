@@ -15,12 +15,12 @@ import ufl
 from ufl.algorithms.apply_derivatives import apply_derivatives
 
 from fem_rod.forms import laws
-from fem_rod.forms.coefficients import Friction, Material, Muscles
-from fem_rod.physics import actuation, material
-from fem_rod.physics.friction import (forward_backward_switch, friction_and_slopes, friction_forces,
-                                      in_plane_normal, in_plane_normal_local)
+from fem_rod.forms import smooth as ufl_smooth
+from fem_rod.forms.coefficients import Material
+from fem_rod.physics import material
+from fem_rod.physics import smooth
+from fem_rod.physics.friction import friction_and_slopes, in_plane_normal
 from fem_rod.physics.rotations import C_matrix
-from tests.conftest import make_scene
 
 GROUNDS = [(7.8, 0.3, 0.3, 1e-3), (2.0, 0.1, 0.9, 0.05), (1.0, 0.0, 0.0, 0.1), (7.8, 0.9, 0.2, 1e-6)]
 
@@ -32,8 +32,7 @@ def evaluate(expression) -> float:
 def ufl_friction(v_t, v_n, kappa2, kf, kb, eps):
     """(F_τ, F_n) of the UFL law and the variables they depend on."""
     vt, vn = ufl.variable(ufl.as_ufl(float(v_t))), ufl.variable(ufl.as_ufl(float(v_n)))
-    friction = Friction(*(ufl.as_ufl(float(p)) for p in (kappa2, kf, kb, eps)))
-    return laws.coulomb_friction(vt, vn, friction), (vt, vn)
+    return laws.coulomb_friction(vt, vn, *(ufl.as_ufl(float(p)) for p in (kappa2, kf, kb, eps))), (vt, vn)
 
 
 @pytest.mark.parametrize("kappa2,kf,kb,eps", GROUNDS)
@@ -50,26 +49,14 @@ def test_friction_ufl_and_numba_agree_in_value_and_slope(kappa2, kf, kb, eps):
                                    atol=1e-12 * scale)
 
 
-@pytest.mark.parametrize("kappa2,kf,kb,eps", GROUNDS)
-def test_sampled_friction_is_the_kernel(kappa2, kf, kb, eps):
-    rng = np.random.default_rng(1)
-    vt, vn = rng.normal(size=(2, 50)) * 0.3
-    f_t, f_n = friction_forces(vt, vn, kappa2, kf, kb, eps)
-    (u_t, u_n), _ = ufl_friction(vt[7], vn[7], kappa2, kf, kb, eps)
-    assert f_t[7] == pytest.approx(evaluate(u_t), rel=1e-12, abs=1e-14)
-    assert f_n[7] == pytest.approx(evaluate(u_n), rel=1e-12, abs=1e-14)
-    for i in range(vt.size):
-        assert (f_t[i], f_n[i]) == friction_and_slopes(vt[i], vn[i], kappa2, kf, kb, eps)[:2]
-
-
 @pytest.mark.parametrize("x", [-1e6, -800.0, -20.0, -19.9, 0.0, 3.0, 19.9, 20.0, 355.0, 800.0, 1e6])
-def test_the_forward_backward_switch_has_a_finite_value_and_slope_for_every_argument(x):
+def test_the_tanh_switch_has_a_finite_value_and_slope_for_every_argument(x):
     """UFL differentiates tanh through cosh(2x): unclamped it overflows past |x| ≈ 355 (the FEM
     failed with DIVERGED_FNORM_NAN at small ε_v). The clamp changes no value: tanh(±20) is ±1 in double."""
     variable = ufl.variable(ufl.as_ufl(x))
-    switch = laws.forward_backward_switch(variable)
+    switch = ufl_smooth.tanh_step(variable)
     value, slope = evaluate(switch), evaluate(apply_derivatives(ufl.diff(switch, variable)))
-    kernel_value, kernel_slope = forward_backward_switch(x)
+    kernel_value, kernel_slope = smooth.tanh_step(x)
     assert math.isfinite(value) and math.isfinite(slope)
     assert value == pytest.approx(0.5 * (1 + math.tanh(x)), abs=1e-15) and value == pytest.approx(kernel_value)
     assert slope == pytest.approx(kernel_slope, rel=1e-9, abs=1e-15)   # the largest slope is 1/2
@@ -109,32 +96,15 @@ def test_moment_law_agrees_component_by_component():
     np.testing.assert_allclose([evaluate(vector[i]) for i in range(3)], expected, rtol=1e-15)
 
 
-def test_in_plane_normal_in_local_and_global_components():
+def test_in_plane_normal_of_numpy_and_ufl():
     rng = np.random.default_rng(5)
     for beta in rng.normal(size=(10, 4)):
         beta /= np.linalg.norm(beta)
         C = C_matrix(beta)                     # rows τ, n, b
-        local = np.array([0.0, *in_plane_normal_local(*beta)])
         glob = in_plane_normal(C[:1])[0]
-        np.testing.assert_allclose(local @ C, glob, atol=1e-14)
         tangent = ufl.as_vector(tuple(float(v) for v in C[0]))
         np.testing.assert_allclose([evaluate(laws.in_plane_normal(tangent)[i]) for i in range(3)], glob, atol=1e-14)
         assert abs(glob @ C[0]) < 1e-14 and abs(glob[2]) < 1e-15
-
-
-@pytest.mark.parametrize("mode", ["torque", "active_moment", "curvature"])
-def test_muscle_loads_and_the_ufl_couple_agree(mode):
-    scene = make_scene(["dim=3"], body={"EI": 3.0}, actuation={"mode": mode, "amplitude": 2.0, "out_of_plane": 0.4})
-    s, t = np.linspace(0, 1, 7), 0.3
-    active, torque = actuation.muscle_loads(scene.actuation, scene.body, s, t)
-    wave = actuation.wave(scene.actuation, s, t)
-    muscles = Muscles(None, ufl.as_ufl(actuation.moment_scale(scene.actuation, scene.body)),
-                      ufl.as_ufl(1.0 if mode == "torque" else 0.0), ufl.as_ufl(0.4))
-    axis = ufl.as_vector((0.0, 0.4, 1.0))
-    for k in range(s.size):
-        m_act, q = laws.muscle_couple(ufl.as_ufl(float(wave[k])), muscles, axis)
-        np.testing.assert_allclose([evaluate(m_act[i]) for i in range(3)], active[k], rtol=1e-15, atol=1e-15)
-        np.testing.assert_allclose([evaluate(q[i]) for i in range(3)], torque[k], rtol=1e-15, atol=1e-15)
 
 
 # -- the contact pressure that cannot pull (fem_rod.physics.contact_pressure) ------------------------
@@ -166,17 +136,15 @@ def test_contact_pressure_never_pulls_and_is_the_elastic_part_without_damping():
     assert np.all(no_damping[touching] == E[touching])                                # in fact to the bit (the clamp's branch)
 
 
-def test_contact_pressure_numba_numpy_and_ufl_agree_in_value_and_slope():
+def test_contact_pressure_numba_and_ufl_agree_in_value_and_slope():
     from fem_rod.forms.contact_pressure import contact_pressure as ufl_pressure
-    from fem_rod.physics.contact_pressure import contact_pressure, contact_pressure_array, contact_pressure_slopes
+    from fem_rod.physics.contact_pressure import contact_pressure, contact_pressure_slopes
 
     E, D = _pressure_points()
-    array = contact_pressure_array(E, D)
-    for e, d, from_array in zip(E, D, array):
+    for e, d in zip(E, D):
         h = 1e-20 * e if e > 0 else 1e-30     # a complex step small against the scale of (E, D)
         value, d_elastic, d_damping = contact_pressure_slopes(e, d)
         assert value == pytest.approx(contact_pressure(e, d), rel=1e-15, abs=0.0)
-        assert from_array == pytest.approx(value, rel=1e-12, abs=0.0)
         # the complex step of the complex-safe kernel (what the box rows use) meets the analytic slopes
         scale = abs(d_elastic) + abs(d_damping) + 1.0
         assert contact_pressure(complex(e, h), d).imag / h == pytest.approx(d_elastic, rel=1e-12, abs=1e-14 * scale)

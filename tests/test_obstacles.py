@@ -10,7 +10,8 @@ import pytest
 from pydantic import ValidationError
 
 from fem_rod.physics import obstacles as law_module
-from fem_rod.physics.obstacles import (X_CUT, ObstacleIndex, contact_force, contact_range, force_and_slopes,
+from fem_rod.constants import N_RECORD, X_CUT
+from fem_rod.physics.obstacles import (ObstacleIndex, contact_force, contact_range, force_and_slopes,
                                        law_parameters, nodal_force, obstacle_force, pair_forces,
                                        softplus_integral)
 from fem_rod.scene.obstacles import (PEG, R_FRICTION, R_KIND, R_RADIUS, WALL, Lattice, Obstacles, expand,
@@ -143,8 +144,9 @@ def test_the_pressure_never_pulls_and_numba_numpy_and_ufl_agree_when_leaving_fas
     few c_o-scales: fast approach and fast separation); the UFL twin (forms/obstacles.py) meets the kernel."""
     import ufl
 
+    from scipy.special import expit
+
     from fem_rod.forms import obstacles as uobs
-    from fem_rod.physics.obstacles import _logistic, _softplus
 
     obstacle_set = expand(_scene_set())
     law = _law()
@@ -155,7 +157,7 @@ def test_the_pressure_never_pulls_and_numba_numpy_and_ufl_agree_when_leaving_fas
     gap, nu = law_module.pair_gaps(obstacle_set.records[obstacles], r, ROD_RADIUS)
     pressure = np.einsum("ij,ij->i", normal, nu)
     x = -gap / law[2]
-    kelvin_voigt = law[0] * law[2] * _softplus(x) - law[1] * np.einsum("ij,ij->i", nu, V) * _logistic(x)
+    kelvin_voigt = law[0] * law[2] * np.logaddexp(0.0, x) - law[1] * np.einsum("ij,ij->i", nu, V) * expit(x)
     inside = x > -X_CUT
     assert np.count_nonzero(kelvin_voigt[inside] < 0) > 3 and np.count_nonzero(kelvin_voigt[inside] > 0) > 3
     assert pressure.min() >= 0.0
@@ -164,7 +166,7 @@ def test_the_pressure_never_pulls_and_numba_numpy_and_ufl_agree_when_leaving_fas
         expected = contact_force(*r[i], *V[i], obstacle_set.records[obstacles[i]], law)
         assert np.allclose(pairs.total[i], expected, rtol=1e-12, atol=1e-14 * law[0] * law[2])
         record = obstacle_set.records[obstacles[i]]
-        slots = ufl.as_vector([float(record[j]) for j in range(uobs.RECORD)])
+        slots = ufl.as_vector([float(record[j]) for j in range(N_RECORD)])
         f = uobs.slot_force(ufl.as_vector([float(a) for a in r[i]]), ufl.as_vector([float(a) for a in V[i]]),
                             uobs.ObstacleCoefficients(*constants, slots), 0)
         np.testing.assert_allclose([float(f[k](())) for k in range(3)], expected, rtol=1e-11,
@@ -411,7 +413,8 @@ def _lattice_scene(**obstacle_fields):
 
     obstacles = _obstacles(lattices=[{"spacing": 0.3, "radius": 0.05, "region": [[-2, -1], [2, 2]]}],
                            walls=[{"point": [0, -1.5], "normal": [0, 1]}], **obstacle_fields)
-    return SimpleNamespace(environment=SimpleNamespace(obstacles=obstacles), body=SimpleNamespace(radius=ROD_RADIUS))
+    return SimpleNamespace(environment=SimpleNamespace(obstacles=obstacles), obstacles=obstacles,
+                           body=SimpleNamespace(radius=ROD_RADIUS))
 
 
 def test_box_candidate_columns_cover_the_contacts_and_missed_catches_a_jump():

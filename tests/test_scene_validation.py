@@ -242,10 +242,10 @@ def test_set_none_removes_a_key_or_a_section():
 def test_envelope_holds_its_end_values_and_may_be_negative():
     """Documented behaviours (model.Actuation.envelope): outside its knots the envelope keeps the end values;
     a negative factor reverses the wave there (the amplitude itself stays a magnitude, >= 0)."""
-    from fem_rod.physics.actuation import envelope
+    from fem_rod.physics.actuation import as_components, component_envelope
 
     scene = load_scene(NOMINAL, ["actuation.envelope=[[0.25, 0.5], [0.75, -1.0]]"])
-    values = envelope(scene.actuation, np.array([0.0, 0.25, 0.5, 0.75, 1.0]))
+    values = component_envelope(as_components(scene.actuation)[0], np.array([0.0, 0.25, 0.5, 0.75, 1.0]))
     np.testing.assert_allclose(values, [0.5, 0.5, -0.25, -1.0, -1.0])
     assert "actuation.amplitude = -1" in problems(NOMINAL, ["Q=-1"])
 

@@ -23,7 +23,6 @@ from typing import Optional
 import numpy as np
 
 from fem_rod.physics.obstacles import L_SMOOTHING, cell_means, law_parameters, obstacle_force, obstacle_index
-from fem_rod.solvers.box.obstacles import scene_obstacles
 
 
 TOUCH = 2.0
@@ -43,7 +42,7 @@ def obstacle_contacts(scene, trajectory, at_cells: bool = False, limit: int = 20
 
     ``at_cells``: evaluate the law at the cell means (the box's rows), weights Δs (1 + ε̄) a cell;
     else at the nodes (the FEM's vertex rule), trapezoidal weights."""
-    obstacles = scene_obstacles(scene)
+    obstacles = scene.obstacles
     if obstacles is None:
         return None
     index = obstacle_index(obstacles)

@@ -23,17 +23,15 @@ Slopes (:func:`contact_pressure_slopes`), with ``σ = φ'`` the logistic::
     ∂N/∂E = η φ(x) + σ(x) D/E = η φ(x) + σ(x) (1 - η x),     ∂N/∂D = -σ(x).
 
 Implementations: :func:`contact_pressure` (numba, complex-step safe), :func:`contact_pressure_slopes`
-(numba, the analytic partial derivatives), :func:`contact_pressure_array` (numpy) and the UFL twin
+(numba, the analytic partial derivatives) and the UFL twin
 :func:`fem_rod.forms.contact_pressure.contact_pressure`; ``tests/test_laws.py`` checks them pointwise.
 """
 from __future__ import annotations
 
 import numba
-import numpy as np
 
-X_CUT = 40.0            # the clamp of φ and σ in both contact laws (the obstacles' and the forms' too)
-NO_PULL_WIDTH = 0.02    # η: the smoothing of max(F, 0), relative to the elastic part
-E_FLOOR = 1e-100        # no contact at all below this elastic part
+from fem_rod.constants import E_FLOOR, NO_PULL_WIDTH, X_CUT
+from fem_rod.physics.smooth import softplus, softplus_and_logistic
 
 
 @numba.njit(cache=True)
@@ -46,11 +44,9 @@ def contact_pressure(elastic, damping_term):
         return zero
     width = NO_PULL_WIDTH * elastic
     x = (elastic - damping_term) / width
-    if x.real >= X_CUT:
+    if x.real >= X_CUT:   # E - D itself, not η E x: N = E to the bit without damping
         return elastic - damping_term
-    if x.real <= -X_CUT:
-        return zero
-    return width * np.log(1.0 + np.exp(x))
+    return width * softplus(x)
 
 
 @numba.njit(cache=True)
@@ -62,23 +58,5 @@ def contact_pressure_slopes(elastic, damping_term):
     x = (elastic - damping_term) / width
     if x >= X_CUT:
         return elastic - damping_term, 1.0, -1.0
-    if x <= -X_CUT:
-        return 0.0, 0.0, 0.0
-    ex = np.exp(x)
-    phi = np.log(1.0 + ex)
-    sigma = ex / (1.0 + ex)
+    phi, sigma = softplus_and_logistic(x)
     return width * phi, NO_PULL_WIDTH * phi + sigma * (1.0 - NO_PULL_WIDTH * x), -sigma
-
-
-def contact_pressure_array(elastic, damping_term) -> np.ndarray:
-    """N(E, D) elementwise over numpy arrays (broadcast), as :func:`contact_pressure`."""
-    elastic, damping_term = np.broadcast_arrays(np.asarray(elastic, dtype=float),
-                                                np.asarray(damping_term, dtype=float))
-    touching = elastic > E_FLOOR
-    width = NO_PULL_WIDTH * np.where(touching, elastic, 1.0)
-    x = np.where(touching, (elastic - damping_term) / width, -2.0 * X_CUT)
-    smooth = width * np.log(1.0 + np.exp(np.clip(x, -X_CUT, X_CUT)))   # as the kernel, to the bit
-    return np.where(x >= X_CUT, elastic - damping_term, np.where(x <= -X_CUT, 0.0, smooth))
-
-
-__all__ = ["contact_pressure", "contact_pressure_slopes", "contact_pressure_array", "NO_PULL_WIDTH", "E_FLOOR", "X_CUT"]

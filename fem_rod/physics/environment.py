@@ -30,8 +30,10 @@ import numpy as np
 
 from fem_rod.physics import fields as F
 from fem_rod.physics.contact_pressure import contact_pressure
-from fem_rod.physics.friction import forward_backward_switch
+from fem_rod.physics.friction import friction_and_slopes
 from fem_rod.physics.obstacles import obstacle_loads
+from fem_rod.physics.smooth import softplus_and_logistic
+from fem_rod.scene.environment import Environment
 
 # Layout of the parameter vector.
 (EP_ON, EP_GROUND, EP_DIM, EP_KAPPA2, EP_KF, EP_KB, EP_EPSV, EP_GRAVITY, EP_SLOPE_SIN, EP_SLOPE_COS,
@@ -48,24 +50,6 @@ N_ENV_PARAMS = 32     # a few free slots for terms to come
 CELL_R_HISTORY = 0    # 3 columns: the BDF history part of the cell's position
 CELL_FREE = 3
 NO_FIELD = -1.0
-SOFT_CLAMP = 40.0     # softplus(x) = x beyond 40 and exp(x) below -40, to the last bit of a double
-
-
-@numba.njit(cache=True)
-def softplus(x):
-    """ln(1 + e^x), written so that it neither overflows nor loses digits (complex-step safe)."""
-    if x.real > 0.0:
-        return x + np.log(1.0 + np.exp(-x))
-    return np.log(1.0 + np.exp(x))
-
-
-@numba.njit(cache=True)
-def logistic(x):
-    """1/(1 + e^-x) = d softplus/dx (complex-step safe)."""
-    if x.real > 0.0:
-        return 1.0 / (1.0 + np.exp(-x))
-    ex = np.exp(x)
-    return ex / (1.0 + ex)
 
 
 @numba.njit(cache=True)
@@ -75,6 +59,13 @@ def _field_or(par, fields, slot, fallback_slot, x, y):
     if offset < 0.0:
         return par[fallback_slot] + 0.0 * x, 0.0 * x, 0.0 * x
     return F.field_value(fields, int(offset), x, y)
+
+
+@numba.njit(cache=True)
+def in_plane_gravity(par):
+    """(g_x, g_y) = -g~ sin φ û: the slope's part of gravity in the ground plane, per unit mass."""
+    s_phi = par[EP_SLOPE_SIN]
+    return -par[EP_GRAVITY] * s_phi * par[EP_UP_X], -par[EP_GRAVITY] * s_phi * par[EP_UP_Y]
 
 
 @numba.njit(cache=True)
@@ -93,53 +84,52 @@ def ground_loads(r, v, omega, tau, e, par, fields, out):
     kb, _, _ = _field_or(par, fields, EP_FIELD_KB, EP_KB, x + zero, y + zero)
     g = par[EP_GRAVITY]
     s_phi, c_phi = par[EP_SLOPE_SIN], par[EP_SLOPE_COS]
-    up_x, up_y = par[EP_UP_X], par[EP_UP_Y]
     fx, fy, fz = zero, zero, zero
     if par[EP_CONTACT] > 0.0:   # unilateral contact: N ν, with the whole gravity
         gap = (z - h) / root
         delta = par[EP_SMOOTHING]
-        depth = -gap / delta
-        penetration = delta * softplus(depth)
-        indicator = logistic(depth)
+        depth, indicator = softplus_and_logistic(-gap / delta)
+        penetration = delta * depth
         gap_rate = v[0] * nu_x + v[1] * nu_y + v[2] * nu_z
         normal_force = e * contact_pressure(par[EP_STIFFNESS] * penetration, par[EP_DAMPING] * indicator * gap_rate)
         fx += normal_force * nu_x
         fy += normal_force * nu_y
         fz += normal_force * nu_z
         scale = kappa2 * normal_force / g
-        fx -= g * s_phi * up_x
-        fy -= g * s_phi * up_y
+        gx, gy = in_plane_gravity(par)
+        fx += gx
+        fy += gy
         fz -= g * c_phi
     else:                        # the plane carries the weight's normal part
         scale = kappa2 * e * c_phi
         if s_phi != 0.0:
-            fx -= g * s_phi * up_x
-            fy -= g * s_phi * up_y
+            gx, gy = in_plane_gravity(par)
+            fx += gx
+            fy += gy
         if par[EP_SUPPORT] > 0.0:
             fz -= e * par[EP_SUPPORT] * v[2]
-    # slip velocity at the contact point, and the axes of the tangent plane
+    # slip velocity at the contact point
     radius = par[EP_ROLL_RADIUS]
     ux, uy, uz = v[0], v[1], v[2]
     if radius > 0.0:   # U = V + ω × (-a ν)
         ux = ux - radius * (omega[1] * nu_z - omega[2] * nu_y)
         uy = uy - radius * (omega[2] * nu_x - omega[0] * nu_z)
         uz = uz - radius * (omega[0] * nu_y - omega[1] * nu_x)
-    along = tau[0] * nu_x + tau[1] * nu_y + tau[2] * nu_z
-    tx, ty, tz = tau[0] - along * nu_x, tau[1] - along * nu_y, tau[2] - along * nu_z
-    size = np.sqrt(tx * tx + ty * ty + tz * tz)
-    tx, ty, tz = tx / size, ty / size, tz / size
-    nx, ny, nz = nu_y * tz - nu_z * ty, nu_z * tx - nu_x * tz, nu_x * ty - nu_y * tx
+    # the axes: n̂ = ν × τ/|ν × τ| in the surface; along the body τ itself on a plane that carries it, the
+    # tangent plane's t̂ = n̂ × ν (τ projected) where the body touches the surface by contact
+    nx, ny, nz = nu_y * tau[2] - nu_z * tau[1], nu_z * tau[0] - nu_x * tau[2], nu_x * tau[1] - nu_y * tau[0]
+    size = np.sqrt(nx * nx + ny * ny + nz * nz)
+    nx, ny, nz = nx / size, ny / size, nz / size
+    tx, ty, tz = tau[0], tau[1], tau[2]
+    if par[EP_CONTACT] > 0.0:
+        tx, ty, tz = ny * nu_z - nz * nu_y, nz * nu_x - nx * nu_z, nx * nu_y - ny * nu_x
     u_t = ux * tx + uy * ty + uz * tz
     u_n = ux * nx + uy * ny + uz * nz
     eps_v = par[EP_EPSV]
-    speed = np.sqrt(u_t * u_t + u_n * u_n + eps_v * eps_v)
-    switch, _ = forward_backward_switch(u_t / eps_v)
-    ratio = kb + (kf - kb) * switch
     if par[EP_STATIC_RATIO] != 1.0:
         v_s = par[EP_STRIBECK]
         scale = scale * (1.0 + (par[EP_STATIC_RATIO] - 1.0) * np.exp(-(u_t * u_t + u_n * u_n) / (v_s * v_s)))
-    f_t = -scale * ratio * u_t / speed
-    f_n = -scale * u_n / speed
+    f_t, f_n, _, _, _, _ = friction_and_slopes(u_t, u_n, scale, kf, kb, eps_v)
     px, py, pz = f_t * tx + f_n * nx, f_t * ty + f_n * ny, f_t * tz + f_n * nz
     out[0] += fx + px
     out[1] += fy + py
@@ -208,6 +198,17 @@ def environment_loads_at_nodes(r, v, omega, tau, e, par, fields, cells=None) -> 
 
 # -- from the scene ------------------------------------------------------------------------
 
+FLAT_GROUND = Environment()
+
+
+def environment_of(scene) -> Environment | None:
+    """The scene's ``[environment]``; without one the flat, uniform ground (the default table) when the
+    scene has a ``[ground]``, else None (nothing around the body)."""
+    if scene.environment is not None:
+        return scene.environment
+    return FLAT_GROUND if scene.ground is not None else None
+
+
 def gravity_value(scene) -> float:
     """g~ of the scene: ``environment.gravity``, else the SI file's g L/c², else 0 (not needed)."""
     env = scene.environment
@@ -220,13 +221,13 @@ def gravity_value(scene) -> float:
 
 def tilt(scene) -> tuple[float, np.ndarray]:
     """(φ, û): the slope angle (radians) and the uphill unit vector of the ground plane."""
-    return scene.environment.tilt(scene.initial.heading)
+    return (environment_of(scene) or FLAT_GROUND).tilt(scene.initial.heading)
 
 
 def gravity_vector(scene) -> np.ndarray:
     """The environment's gravity on the body per unit mass (the energy budget's gravity): the in-plane part
     ``-g~ sin φ û`` when the ground carries the body, all of ``-g~ (sin φ û + cos φ k)`` with contact."""
-    env = scene.environment
+    env = environment_of(scene)
     if env is None:
         return np.zeros(3)
     angle, uphill = tilt(scene)
@@ -290,7 +291,7 @@ def friction_program(friction_map, name: str, background: float):
 
 def field_programs(scene) -> tuple[np.ndarray, dict[str, float]]:
     """(the flat program array, {EP slot name: offset}) of the scene's fields: height, κ2, κ_f, κ_b."""
-    env, ground = scene.environment, scene.ground
+    env, ground = environment_of(scene), scene.ground
     program: list[float] = []
     offsets: dict[str, float] = {}
     if env.height is not None and scene.dim == 3:
@@ -323,7 +324,7 @@ def environment_parameters(scene, with_obstacles: bool = True) -> tuple[np.ndarr
     par[EP_EPSV] = 1.0
     for slot in (EP_FIELD_HEIGHT, EP_FIELD_KAPPA2, EP_FIELD_KF, EP_FIELD_KB, EP_OBSTACLES):
         par[slot] = NO_FIELD
-    env = scene.environment
+    env = environment_of(scene)
     if env is None:
         return par, np.zeros(1)
     par[EP_ON] = 1.0

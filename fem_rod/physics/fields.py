@@ -27,24 +27,14 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from fem_rod.constants import COMPLEX_STEP as HESSIAN_STEP
+from fem_rod.physics.smooth import tanh_step
+
 CONSTANT, PATCHES, SUM, SPLINE = 0, 1, 2, 3
 RECTANGLE, DISC, STRIPES = 0, 1, 2
 SINE, BUMP, PLANE = 0, 1, 2
 PATCH_WIDTH = 7        # shape, 4 parameters, edge, value
 COMPONENT_WIDTH = 6    # kind, 5 parameters
-STEP_CLAMP = 20.0      # tanh(±20) is ±1 in double: the clamp changes no value
-HESSIAN_STEP = 1e-30
-
-
-@numba.njit(cache=True)
-def smooth_step(u):
-    """(S(u), S'(u)) with S(u) = (1 + tanh u)/2, clamped where tanh is ±1 to the last bit."""
-    if u.real >= STEP_CLAMP:
-        return 1.0 + 0.0 * u, 0.0 * u
-    if u.real <= -STEP_CLAMP:
-        return 0.0 * u, 0.0 * u
-    th = np.tanh(u)
-    return 0.5 * (1.0 + th), 0.5 * (1.0 - th * th)
 
 
 @numba.njit(cache=True)
@@ -53,22 +43,22 @@ def _indicator(program, at, x, y):
     shape = int(program[at])
     p1, p2, p3, p4, edge = program[at + 1], program[at + 2], program[at + 3], program[at + 4], program[at + 5]
     if shape == RECTANGLE:
-        a, da = smooth_step((x - p1) / edge)
-        b, db = smooth_step((p2 - x) / edge)
-        c, dc = smooth_step((y - p3) / edge)
-        d, dd = smooth_step((p4 - y) / edge)
+        a, da = tanh_step((x - p1) / edge)
+        b, db = tanh_step((p2 - x) / edge)
+        c, dc = tanh_step((y - p3) / edge)
+        d, dd = tanh_step((p4 - y) / edge)
         value = a * b * c * d
         return value, (da * b - a * db) * c * d / edge, a * b * (dc * d - c * dd) / edge
     if shape == DISC:
         dx, dy = x - p1, y - p2
         rho = np.sqrt(dx * dx + dy * dy + 1e-300)
-        s, ds = smooth_step((p3 - rho) / edge)
+        s, ds = tanh_step((p3 - rho) / edge)
         return s, -ds * dx / (rho * edge), -ds * dy / (rho * edge)
     # STRIPES: S((cos(2π x·e/P) - cos(π f)) / (2π w sin(π f)/P))
     wave = 2.0 * np.pi / p3
     phase = wave * (p1 * x + p2 * y)
     scale = wave * edge * np.sin(np.pi * p4)
-    s, ds = smooth_step((np.cos(phase) - np.cos(np.pi * p4)) / scale)
+    s, ds = tanh_step((np.cos(phase) - np.cos(np.pi * p4)) / scale)
     slope = -ds * np.sin(phase) * wave / scale
     return s, slope * p1, slope * p2
 

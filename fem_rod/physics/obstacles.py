@@ -33,13 +33,11 @@ import numba
 import numpy as np
 from scipy.special import spence
 
-from fem_rod.physics.contact_pressure import X_CUT, contact_pressure, contact_pressure_array, contact_pressure_slopes
-from fem_rod.scene.obstacles import (N_RECORD, PEG, R_FRICTION, R_KIND, R_NX, R_NY, R_NZ, R_RADIUS, R_X, R_Y,
-                                     R_Z, WALL, ObstacleSet, Obstacles, expand)
-
-L_STIFFNESS, L_DAMPING, L_SMOOTHING, L_EPS, L_RADIUS = range(5)
-N_LAW = 5
-FAR_AWAY = 1e6       # where unused FEM slots put their peg
+from fem_rod.constants import (L_DAMPING, L_EPS, L_RADIUS, L_SMOOTHING, L_STIFFNESS, N_LAW, N_RECORD, PEG,
+                               R_FRICTION, R_KIND, R_NX, R_NY, R_NZ, R_RADIUS, R_X, R_Y, R_Z, X_CUT)
+from fem_rod.physics.contact_pressure import contact_pressure, contact_pressure_slopes
+from fem_rod.physics.smooth import softplus_and_logistic
+from fem_rod.scene.obstacles import ObstacleSet, Obstacles, expand
 
 
 def law_parameters(obstacles: Obstacles, rod_radius: float) -> np.ndarray:
@@ -56,17 +54,6 @@ def contact_range(law: np.ndarray) -> float:
 # -- the law, one obstacle, numba ------------------------------------------------------------
 
 @numba.njit(cache=True)
-def softplus_and_logistic(x):
-    """(φ(x), σ(x)) = (ln(1 + eˣ), 1/(1 + e⁻ˣ)) clamped at ±X_CUT (complex-step safe)."""
-    if x.real <= -X_CUT:
-        return 0.0 * x, 0.0 * x
-    if x.real >= X_CUT:
-        return x, 1.0 + 0.0 * x
-    ex = np.exp(x)
-    return np.log(1.0 + ex), ex / (1.0 + ex)
-
-
-@numba.njit(cache=True)
 def gap_and_normal(rx, ry, rz, record, rod_radius):
     """(g, νx, νy, νz): the tube's gap to the obstacle and the outward normal at the axis point."""
     if record[R_KIND] == PEG:
@@ -80,14 +67,15 @@ def gap_and_normal(rx, ry, rz, record, rod_radius):
 
 
 @numba.njit(cache=True)
-def contact_force(rx, ry, rz, vx, vy, vz, record, law):
-    """(Fx, Fy, Fz): force per stretched length of one obstacle on an axis point (global components)."""
+def contact_force_split(rx, ry, rz, vx, vy, vz, record, law):
+    """(p νx, p νy, p νz, fx, fy, fz): the normal force and the contact friction per stretched length of one
+    obstacle on an axis point (global components; all zero beyond the contact range)."""
     gap, nx, ny, nz = gap_and_normal(rx, ry, rz, record, law[L_RADIUS])
     delta = law[L_SMOOTHING]
     x = -gap / delta
     if x.real <= -X_CUT:
         zero = 0.0 * (rx + vx)
-        return zero, zero, zero
+        return zero, zero, zero, zero, zero, zero
     phi, sigma = softplus_and_logistic(x)
     elastic = law[L_STIFFNESS] * delta * phi
     approach = nx * vx + ny * vy + nz * vz
@@ -95,7 +83,14 @@ def contact_force(rx, ry, rz, vx, vy, vz, record, law):
     wx, wy, wz = vx - approach * nx, vy - approach * ny, vz - approach * nz
     slip = np.sqrt(wx * wx + wy * wy + wz * wz + law[L_EPS] * law[L_EPS])
     drag = record[R_FRICTION] * elastic / slip
-    return pressure * nx - drag * wx, pressure * ny - drag * wy, pressure * nz - drag * wz
+    return pressure * nx, pressure * ny, pressure * nz, -drag * wx, -drag * wy, -drag * wz
+
+
+@numba.njit(cache=True)
+def contact_force(rx, ry, rz, vx, vy, vz, record, law):
+    """(Fx, Fy, Fz) = p ν + f: force per stretched length of one obstacle on an axis point (global)."""
+    px, py, pz, fx, fy, fz = contact_force_split(rx, ry, rz, vx, vy, vz, record, law)
+    return px + fx, py + fy, pz + fz
 
 
 @numba.njit(cache=True)
@@ -203,51 +198,13 @@ def contact_force_slopes(r, v, record, law, force, d_force_dr, d_force_dv):
 
 
 @numba.njit(cache=True)
-def obstacle_force_sum(r, v, data, cell, first_column, n_slots, force):
-    """Σ_j F_o,j per stretched length into ``force`` (3) at one point, the candidates of :func:`obstacle_loads`
-    (real; the same sums, in the same order, as :func:`obstacle_force_slopes`)."""
-    force[0] = force[1] = force[2] = 0.0
-    law = data[:N_LAW]
-    for slot in range(n_slots):
-        j = int(cell[first_column + slot])
-        if j < 0:
-            break
-        start = N_LAW + j * N_RECORD
-        if clearly_out_of_range(r[0], r[1], r[2], data, start, law):
-            continue
-        fx, fy, fz = contact_force(r[0], r[1], r[2], v[0], v[1], v[2], data[start:start + N_RECORD], law)
-        force[0] += fx
-        force[1] += fy
-        force[2] += fz
+def candidate_forces(r, v, data, cell, first_column, n_slots, force, d_force_dr=None, d_force_dv=None):
+    """Add Σ_j F_o,j per stretched length over the candidates of one point to ``force`` (3), and with
+    ``d_force_dr``, ``d_force_dv`` (3×3) their analytic slopes (:func:`contact_force_slopes`; real r, v).
 
-
-@numba.njit(cache=True)
-def obstacle_force_slopes(r, v, data, cell, first_column, n_slots, force, d_force_dr, d_force_dv):
-    """Σ_j F_o,j per stretched length into ``force`` (3) and its slopes into ``d_force_dr``, ``d_force_dv``
-    (3×3, overwritten) at one point: the candidates of :func:`obstacle_loads`, analytic slopes
-    (:func:`contact_force_slopes`); real r, v."""
-    for i in range(3):
-        force[i] = 0.0
-        for j in range(3):
-            d_force_dr[i, j] = 0.0
-            d_force_dv[i, j] = 0.0
-    law = data[:N_LAW]
-    for slot in range(n_slots):
-        j = int(cell[first_column + slot])
-        if j < 0:
-            break
-        start = N_LAW + j * N_RECORD
-        if clearly_out_of_range(r[0], r[1], r[2], data, start, law):
-            continue
-        contact_force_slopes(r, v, data[start:start + N_RECORD], law, force, d_force_dr, d_force_dv)
-
-
-@numba.njit(cache=True)
-def obstacle_loads(r, v, e, data, cell, first_column, n_slots, out):
-    """Add ``e Σ_j F_o,j`` (force per unstretched length) to ``out[0:3]`` at one point (complex-step safe).
-
-    ``data`` is :func:`packed_data` (the law, then the records); the candidates are the obstacle
-    indices in ``cell[first_column : first_column + n_slots]``, a negative index ends the list."""
+    ``data`` is :func:`packed_data` (the law, then the records); the candidates are the obstacle indices in
+    ``cell[first_column : first_column + n_slots]``, a negative index ends the list. Candidates clearly out
+    of range are skipped (their force is exactly zero). Complex-step safe without slopes."""
     law = data[:N_LAW]
     for slot in range(n_slots):
         j = int(cell[first_column + slot].real)
@@ -256,10 +213,43 @@ def obstacle_loads(r, v, e, data, cell, first_column, n_slots, out):
         start = N_LAW + j * N_RECORD
         if clearly_out_of_range(r[0], r[1], r[2], data, start, law):
             continue
-        fx, fy, fz = contact_force(r[0], r[1], r[2], v[0], v[1], v[2], data[start:start + N_RECORD], law)
-        out[0] += e * fx
-        out[1] += e * fy
-        out[2] += e * fz
+        record = data[start:start + N_RECORD]
+        if d_force_dr is None:
+            fx, fy, fz = contact_force(r[0], r[1], r[2], v[0], v[1], v[2], record, law)
+            force[0] += fx
+            force[1] += fy
+            force[2] += fz
+        else:
+            contact_force_slopes(r, v, record, law, force, d_force_dr, d_force_dv)
+
+
+@numba.njit(cache=True)
+def obstacle_force_sum(r, v, data, cell, first_column, n_slots, force):
+    """Σ_j F_o,j per stretched length into ``force`` (3, overwritten) at one point (:func:`candidate_forces`)."""
+    force[0] = force[1] = force[2] = 0.0
+    candidate_forces(r, v, data, cell, first_column, n_slots, force)
+
+
+@numba.njit(cache=True)
+def obstacle_force_slopes(r, v, data, cell, first_column, n_slots, force, d_force_dr, d_force_dv):
+    """Σ_j F_o,j into ``force`` (3) and its slopes into ``d_force_dr``, ``d_force_dv`` (3×3), all overwritten,
+    at one point (:func:`candidate_forces`); real r, v."""
+    for i in range(3):
+        force[i] = 0.0
+        for j in range(3):
+            d_force_dr[i, j] = 0.0
+            d_force_dv[i, j] = 0.0
+    candidate_forces(r, v, data, cell, first_column, n_slots, force, d_force_dr, d_force_dv)
+
+
+@numba.njit(cache=True)
+def obstacle_loads(r, v, e, data, cell, first_column, n_slots, out):
+    """Add ``e Σ_j F_o,j`` (force per unstretched length) to ``out[0:3]`` at one point (complex-step safe;
+    the candidates as :func:`candidate_forces`)."""
+    force = np.zeros(3, out.dtype)
+    candidate_forces(r, v, data, cell, first_column, n_slots, force)
+    for i in range(3):
+        out[i] += e * force[i]
 
 
 @numba.njit(cache=True)
@@ -289,30 +279,31 @@ def packed_data(law: np.ndarray, records: np.ndarray) -> np.ndarray:
     return np.concatenate([np.asarray(law, dtype=float), np.ascontiguousarray(records, dtype=float).ravel()])
 
 
-# -- the law over (node, obstacle) pairs, numpy ---------------------------------------------
+# -- the law over (node, obstacle) pairs ----------------------------------------------------
 
-def _softplus(x):
-    x = np.clip(x, -X_CUT, None)
-    return np.where(x >= X_CUT, x, np.log1p(np.exp(np.minimum(x, X_CUT))))
-
-
-def _logistic(x):
-    return np.where(x <= -X_CUT, 0.0, np.where(x >= X_CUT, 1.0, 1.0 / (1.0 + np.exp(-np.clip(x, -X_CUT, X_CUT)))))
+@numba.njit(cache=True)
+def _pair_gaps_into(records, points, rod_radius, gaps, normals):
+    for i in range(points.shape[0]):
+        gaps[i], normals[i, 0], normals[i, 1], normals[i, 2] = gap_and_normal(
+            points[i, 0], points[i, 1], points[i, 2], records[i], rod_radius)
 
 
 def pair_gaps(records: np.ndarray, points: np.ndarray, rod_radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """(g, ν) for each pair row: ``records`` (n, N_RECORD) and ``points`` (n, 3) side by side."""
-    peg = records[:, R_KIND] == PEG
-    offset = points - records[:, R_X:R_Z + 1]
-    horizontal = offset.copy()
-    horizontal[:, 2] = 0.0
-    rho = np.linalg.norm(horizontal, axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        peg_normal = horizontal / rho[:, None]
-    wall_normal = records[:, R_NX:R_NZ + 1]
-    normal = np.where(peg[:, None], peg_normal, wall_normal)
-    distance = np.where(peg, rho - records[:, R_RADIUS], np.einsum("ij,ij->i", offset, wall_normal))
-    return distance - rod_radius, normal
+    """(g, ν) for each pair row: ``records`` (n, N_RECORD) and ``points`` (n, 3) side by side
+    (:func:`gap_and_normal`)."""
+    points = _as3(points)
+    gaps, normals = np.empty(points.shape[0]), np.empty((points.shape[0], 3))
+    _pair_gaps_into(np.ascontiguousarray(records, dtype=float), points, float(rod_radius), gaps, normals)
+    return gaps, normals
+
+
+@numba.njit(cache=True)
+def _pair_forces_into(records, r, V, nodes, obstacles, law, normal_force, friction):
+    for i in range(nodes.size):
+        n = nodes[i]
+        (normal_force[i, 0], normal_force[i, 1], normal_force[i, 2], friction[i, 0], friction[i, 1],
+         friction[i, 2]) = contact_force_split(r[n, 0], r[n, 1], r[n, 2], V[n, 0], V[n, 1], V[n, 2],
+                                               records[obstacles[i]], law)
 
 
 @dataclass
@@ -333,22 +324,17 @@ class PairForces:
 
 def pair_forces(records: np.ndarray, r: np.ndarray, V: np.ndarray, nodes: np.ndarray, obstacles: np.ndarray,
                 law: np.ndarray) -> PairForces:
-    """The law (module docstring) for each pair ``(nodes[i], obstacles[i])``; r, V nodal (N, 3)."""
-    rec = records[obstacles]
-    gap, normal = pair_gaps(rec, r[nodes], law[L_RADIUS])
-    velocity = V[nodes]
+    """The law (:func:`contact_force_split`) for each pair ``(nodes[i], obstacles[i])``; r, V nodal (N, 3)."""
+    records = np.ascontiguousarray(records, dtype=float)
+    r3, V3 = _as3(r), _as3(V)
+    nodes, obstacles = np.asarray(nodes, dtype=np.int64), np.asarray(obstacles, dtype=np.int64)
+    normal_force, friction = np.empty((nodes.size, 3)), np.empty((nodes.size, 3))
+    _pair_forces_into(records, r3, V3, nodes, obstacles, np.asarray(law, dtype=float), normal_force, friction)
+    gap, _ = pair_gaps(records[obstacles], r3[nodes], law[L_RADIUS])
     delta = law[L_SMOOTHING]
     x = -gap / delta
-    elastic = law[L_STIFFNESS] * delta * _softplus(x)
-    approach = np.einsum("ij,ij->i", normal, velocity)
-    pressure = contact_pressure_array(elastic, law[L_DAMPING] * approach * _logistic(x))
-    slip_velocity = velocity - approach[:, None] * normal
-    slip = np.sqrt(np.einsum("ij,ij->i", slip_velocity, slip_velocity) + law[L_EPS] ** 2)
-    friction = -(rec[:, R_FRICTION] * elastic / slip)[:, None] * slip_velocity
-    inside = x > -X_CUT
-    potential = np.where(inside, law[L_STIFFNESS] * delta ** 2 * softplus_integral(np.maximum(x, -X_CUT)), 0.0)
-    return PairForces(nodes, obstacles, gap, np.where(inside[:, None], pressure[:, None] * normal, 0.0),
-                      np.where(inside[:, None], friction, 0.0), potential)
+    potential = np.where(x > -X_CUT, law[L_STIFFNESS] * delta ** 2 * softplus_integral(np.maximum(x, -X_CUT)), 0.0)
+    return PairForces(nodes, obstacles, gap, normal_force, friction, potential)
 
 
 def softplus_integral(x: np.ndarray) -> np.ndarray:
@@ -502,7 +488,7 @@ def gaps_near(obstacle_set: ObstacleSet, points: np.ndarray, rod_radius: float, 
 def _as3(points: np.ndarray) -> np.ndarray:
     points = np.atleast_2d(np.asarray(points, dtype=float))
     if points.shape[1] == 3:
-        return points
+        return np.ascontiguousarray(points)
     out = np.zeros((points.shape[0], 3))
     out[:, :points.shape[1]] = points
     return out
@@ -523,4 +509,4 @@ def nodal_force(pairs: PairForces, n_nodes: int) -> np.ndarray:
 
 __all__ = ["ObstacleIndex", "obstacle_loads", "packed_data", "PairForces", "contact_force", "force_and_slopes",
            "contact_force_slopes", "obstacle_force_slopes", "obstacle_force_sum", "law_parameters", "pair_forces",
-           "obstacle_force", "nodal_force", "obstacle_index", "sampled_force", "softplus_integral", "contact_range", "X_CUT", "N_RECORD", "WALL"]
+           "obstacle_force", "nodal_force", "obstacle_index", "sampled_force", "softplus_integral", "contact_range"]

@@ -302,11 +302,6 @@ class Actuation(StrictModel):
         return self
 
     @property
-    def is_single_wave(self) -> bool:
-        """The paper's one wave in one of the original three modes (its own code path, bit for bit)."""
-        return self.components is None and self.controller is None and self.mode != "damped_curvature"
-
-    @property
     def period(self) -> float:
         """1/n_w (with components, n_w defaults to n_w·speed of the first wave)."""
         return 1.0 / self.n_w
@@ -551,6 +546,11 @@ class Scene(StrictModel):
         if info.data.get("dim") == 2 and not initial.is_planar:
             raise ValueError("a spin axis other than z, an out-of-plane mode_direction or a twist mode needs dim = 3")
         return initial
+
+    @property
+    def obstacles(self):
+        """The ``[environment.obstacles]`` table, or None."""
+        return self.environment.obstacles if self.environment is not None else None
 
     @property
     def period(self) -> float:

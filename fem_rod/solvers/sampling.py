@@ -6,10 +6,8 @@ angular velocity, strain: global components at the nodes) and hands it to
 :func:`complete_sample`, which derives the rest the same way for every solver:
 
 * the in-plane contact normal ``n̂`` (the frame's ``n`` in a planar scene, ``k × τ/|k × τ|`` in 3D);
-* the ground force per unstretched length ``F = (1+ε)(F_τ τ + F_n n̂)`` of the friction law
-  (:mod:`fem_rod.physics.friction`), minus ``(1+ε) c V_z k`` where the 3D plane carries the body;
-  with an ``[environment]``, the force of its law (friction, contact, drag; docs/environment.md §5)
-  without the slope's gravity;
+* the force of the surroundings per unstretched length (the ground's friction, contact, drag,
+  obstacles: :mod:`fem_rod.physics.environment`, docs/environment.md §5) without the slope's gravity;
 * the muscle torque ``Q = (1+ε)^pQ R Q_loc`` and active moment ``R M_act`` of the wave
   (:func:`fem_rod.physics.actuation.muscle_loads`), and the actuation's power density
   (:func:`fem_rod.physics.actuation.muscle_power`).
@@ -22,8 +20,9 @@ from typing import Optional
 import numpy as np
 
 from fem_rod.physics.actuation import muscle_loads, muscle_power
-from fem_rod.physics.environment import environment_loads_at_nodes, environment_parameters, gravity_vector
-from fem_rod.physics.friction import friction_forces, in_plane_normal
+from fem_rod.physics.environment import (environment_loads_at_nodes, environment_of, environment_parameters,
+                                         gravity_vector)
+from fem_rod.physics.friction import in_plane_normal
 from fem_rod.physics.obstacles import sampled_force
 from fem_rod.scene.model import Scene
 from fem_rod.solvers.base import Sample
@@ -70,10 +69,10 @@ def environment_force(primal: PrimalFields, scene: Scene, static: bool = False) 
     velocity = np.zeros_like(primal.V) if static else primal.V
     force, _ = environment_loads_at_nodes(primal.r, velocity, primal.omega, primal.frames[:, 0], 1.0 + primal.eps,
                                           par, fields)
-    if scene.environment.obstacles is not None:   # with the obstacles' contact forces (docs/obstacles.md §4)
+    if scene.obstacles is not None:   # with the obstacles' contact forces (docs/obstacles.md §4)
         force = force + (primal.obstacle_force if primal.obstacle_force is not None and not static else
-                         sampled_force(scene.environment.obstacles, scene.body.radius, primal.r, velocity,
-                                       1.0 + primal.eps, primal.at_cells))
+                         sampled_force(scene.obstacles, scene.body.radius, primal.r, velocity, 1.0 + primal.eps,
+                                       primal.at_cells))
     return force - gravity_vector(scene)
 
 
@@ -84,16 +83,7 @@ def complete_sample(primal: PrimalFields, scene: Scene, static: bool = False, mu
     tangent = frames[:, 0]
     normal = frames[:, 1] if scene.dim == 2 else in_plane_normal(tangent)
     stretch = 1.0 + primal.eps
-    force = np.zeros_like(velocity)
-    ground = scene.ground
-    if scene.environment is not None:   # it carries the ground too (docs/environment.md §5)
-        force = environment_force(primal, scene, static)
-    elif ground is not None:
-        f_t, f_n = friction_forces(np.einsum("ij,ij->i", velocity, tangent), np.einsum("ij,ij->i", velocity, normal),
-                                   ground.kappa2, ground.forward_ratio, ground.backward_ratio, ground.eps_v)
-        force = (stretch * f_t)[:, None] * tangent + (stretch * f_n)[:, None] * normal
-        if scene.dim == 3 and ground.support_damping > 0:   # the plane carries the body (MODEL.md §4)
-            force[:, 2] -= stretch * ground.support_damping * velocity[:, 2]
+    force = np.zeros_like(velocity) if environment_of(scene) is None else environment_force(primal, scene, static)
     active_local, torque_local = (muscle_loads(scene.actuation, scene.body, primal.s, primal.t) if muscles is None
                                   else muscles)
     torque = stretch[:, None] ** scene.body.moment_powers[1] * to_global(frames, torque_local)
@@ -111,7 +101,6 @@ def complete_sample(primal: PrimalFields, scene: Scene, static: bool = False, mu
         "Q": torque,
         "F": force,
         "eps": primal.eps,
-        "muscle_power": (muscle_power(scene.actuation, primal.omega, torque, active, primal.Omega_dot) if muscles is None
-                         else np.einsum("ni,ni->n", active, primal.Omega_dot) + np.einsum("ni,ni->n", primal.omega, torque)),
+        "muscle_power": muscle_power(primal.omega, torque, active, primal.Omega_dot),
     }
     return Sample(primal.t, fields)

@@ -13,14 +13,13 @@ from typing import Optional
 import numpy as np
 
 from fem_rod.scene.obstacles import PEG, R_KIND, R_NX, R_NZ, R_RADIUS, R_X, R_Y, R_Z, expand
-from fem_rod.solvers.box.obstacles import scene_obstacles
 
 
 def obstacle_mesh(scene, bounds: np.ndarray, height: float, resolution: int = 24):
     """One pyvista PolyData of the obstacles meeting ``bounds`` ((x0, y0), (x1, y1)), or None without any."""
     import pyvista as pv
 
-    obstacles = scene_obstacles(scene)
+    obstacles = scene.obstacles
     if obstacles is None:
         return None
     obstacle_set = expand(obstacles)

@@ -21,13 +21,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from fem_rod.constants import COMPLEX_STEP, N_LAW, N_RECORD
 from fem_rod.physics import environment as law
-from fem_rod.physics.obstacles import N_LAW, N_RECORD, clearly_out_of_range, obstacle_force_slopes, obstacle_force_sum
 from fem_rod.physics.friction import friction_and_slopes
 from fem_rod.physics.material import strain_from_tension, strain_slope
+from fem_rod.physics.obstacles import clearly_out_of_range, obstacle_force_slopes, obstacle_force_sum
 from fem_rod.physics.rotations import C_matrix
-
-COMPLEX_STEP = 1e-30
 
 
 # The cell means the planar law reads (T_τ through the strain, V_τ, V_n, θ); T_n and Ω_b it does not.
@@ -75,12 +74,14 @@ def planar_is_uniform(env_par):
 
 
 @numba.njit(cache=True, inline="always")   # in the rows: a call passing its arrays cost more than the law
-def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes):
+def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes, work):
     """The uniform planar law (:func:`planar_is_uniform`, obstacles aside) in the cell's frame into ``out``:
-    ``e cos φ (F_τ, F_n)`` of the paper's friction (:func:`fem_rod.physics.friction.friction_and_slopes`),
-    the in-plane gravity ``-g sin φ û`` and the drag ``(-C_t V_τ, -C_n V_n)``, no couple; with ``with_slopes``
-    its analytic ∂/∂u into ``slopes`` (3, 6; 7 times cheaper than complex steps, checked against them in
-    tests/test_environment_laws.py). The same law as :func:`planar_cell_loads` to round-off."""
+    the carried ground's ``e cos φ (F_τ, F_n)`` (:func:`fem_rod.physics.friction.friction_and_slopes`), the
+    in-plane gravity (:func:`fem_rod.physics.environment.in_plane_gravity`) and the medium's drag
+    (:func:`fem_rod.physics.environment.medium_loads`, evaluated in the cell's frame), no couple; with
+    ``with_slopes`` its analytic ∂/∂u into ``slopes`` (3, 6; 7 times cheaper than complex steps, checked
+    against them in tests/test_environment_laws.py). ``work`` (4, ≥3): real scratch. The same law as
+    :func:`planar_cell_loads` to round-off."""
     e = 1.0 + strain_from_tension(u[0], strain_history, compliance, alpha_axial, c0)
     out[0] = out[1] = out[2] = 0.0
     if with_slopes:
@@ -95,8 +96,7 @@ def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par
         g_t = g_n = 0.0
         if env_par[law.EP_SLOPE_SIN] != 0.0:
             cos_t, sin_t = np.cos(u[4]), np.sin(u[4])
-            gx = -env_par[law.EP_GRAVITY] * env_par[law.EP_SLOPE_SIN] * env_par[law.EP_UP_X]
-            gy = -env_par[law.EP_GRAVITY] * env_par[law.EP_SLOPE_SIN] * env_par[law.EP_UP_Y]
+            gx, gy = law.in_plane_gravity(env_par)
             g_t = gx * cos_t + gy * sin_t
             g_n = -gx * sin_t + gy * cos_t
         out[0] += e * load * f_t + g_t
@@ -110,11 +110,26 @@ def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par
             slopes[0, 4] = g_n
             slopes[1, 4] = -g_t
     if env_par[law.EP_MEDIUM] > 0.0:
-        out[0] -= env_par[law.EP_C_T] * u[2]
-        out[1] -= env_par[law.EP_C_N] * u[3]
-        if with_slopes:
-            slopes[0, 2] -= env_par[law.EP_C_T]
-            slopes[1, 3] -= env_par[law.EP_C_N]
+        f_t, f_n = drag_in_cell_frame(u[2], u[3], env_par, work)
+        out[0] += f_t
+        out[1] += f_n
+        if with_slopes:   # linear in V: its slopes are the law at V = τ and at V = n
+            for column, v_t, v_n in ((2, 1.0, 0.0), (3, 0.0, 1.0)):
+                f_t, f_n = drag_in_cell_frame(v_t, v_n, env_par, work)
+                slopes[0, column] += f_t
+                slopes[1, column] += f_n
+
+
+@numba.njit(cache=True, inline="always")
+def drag_in_cell_frame(v_t, v_n, env_par, work):
+    """(f_τ, f_n) of the medium's drag (:func:`fem_rod.physics.environment.medium_loads`) at the cell's
+    velocity ``(V_τ, V_n)``: the law evaluated in the cell's frame (τ = e1). ``work`` (≥3, 3): real scratch."""
+    tau, v, drag = work[0], work[1], work[2]
+    tau[0], tau[1], tau[2] = 1.0, 0.0, 0.0
+    v[0], v[1], v[2] = v_t, v_n, 0.0
+    drag[0] = drag[1] = drag[2] = 0.0
+    law.medium_loads(v, tau, env_par, drag)
+    return drag[0], drag[1]
 
 
 @numba.njit(cache=True)
@@ -200,7 +215,7 @@ def planar_cell_terms(u, strain_history, angle_history, compliance, alpha_axial,
         planar_general_terms(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell,
                              out, slopes, with_slopes, work, loads, jacobians)
         return
-    planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes)
+    planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes, work)
     if env_par[law.EP_OBSTACLE_SLOTS] > 0.0 and cell[law.CELL_FREE] >= 0.0:   # (most cells list none)
         planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out, slopes,
                               True, with_slopes, work, jacobians)
@@ -271,24 +286,24 @@ def spatial_cell_loads(z, e, c0, env_par, fields, cell, out):
 
 
 class BoxEnvironment:
-    """The environment arrays of one box solver: parameters, field programs and per-step cell data."""
+    """The surroundings' arrays of one box solver: parameters, field programs and per-step cell data.
+
+    ``on``: the scene has surroundings (a ground, or an ``[environment]``); ``reads_positions``: its law
+    depends on where the body is (terrain, friction maps, contact, obstacles), so a step needs the cells'
+    position history (the flat default does not)."""
 
     def __init__(self, scene, n_cells: int):
         self.par, self.fields = law.environment_parameters(scene)
-        self.on = scene.environment is not None
-        self._cells = np.zeros((n_cells, law.CELL_FREE))
-
-    @property
-    def carries_ground(self) -> bool:
-        """With an environment, its law holds the ground's friction (the rows' own is off)."""
-        return self.on
+        self.on = law.environment_of(scene) is not None
+        par = self.par
+        self.reads_positions = self.on and (par[law.EP_CONTACT] > 0.0 or par[law.EP_OBSTACLES] >= 0.0 or any(
+            par[slot] >= 0.0 for slot in (law.EP_FIELD_HEIGHT, law.EP_FIELD_KAPPA2, law.EP_FIELD_KF, law.EP_FIELD_KB)))
+        self.cells = np.zeros((n_cells, law.CELL_FREE))
 
     def cell_data(self, chains: list[np.ndarray], coefficients: tuple[float, ...], dt: float) -> np.ndarray:
         """The cells' data of a step: ``h̄_r = Σ_j a_j r̄_{n-j}/Δt`` from the chain positions (N, 3) of the
         past levels (newest first) and the BDF coefficients ``(a1, a2)``."""
-        cells = self._cells
-        if not self.on:
-            return cells
+        cells = self.cells
         cells[:, law.CELL_R_HISTORY:law.CELL_R_HISTORY + 3] = 0.0
         for chain, a in zip(chains, coefficients):
             if a != 0.0:

@@ -59,7 +59,7 @@ class BoxLevels:
         a solver adds its own in :meth:`_model_parameters`."""
         eq = self.equations
         par = np.zeros(eq.N_PARAMS)
-        body, ground = scene.body, scene.ground
+        body = scene.body
         par[eq.P_DS] = self.ds
         par[eq.P_MASS] = 1.0
         par[eq.P_COMPLIANCE] = body.compliance
@@ -67,23 +67,20 @@ class BoxLevels:
         par[eq.P_EI] = body.EI
         par[eq.P_ALPHA] = body.alpha
         par[eq.P_PT], par[eq.P_PQ] = body.moment_powers
-        if ground is not None and scene.environment is None:   # with one, the environment carries the ground
-            par[eq.P_GROUND] = 1.0
-            par[eq.P_KAPPA2] = ground.kappa2
-            par[eq.P_KF] = ground.forward_ratio
-            par[eq.P_KB] = ground.backward_ratio
-            par[eq.P_EPSV] = ground.eps_v
         par[eq.P_STATIC] = 1.0 if self.static else 0.0
         par[eq.P_GRAVITY] = 1.0 if scene.loads.gravity is not None else 0.0
         self._model_parameters(scene, par)
         return par
 
     def _environment_arguments(self, coefficients: tuple[float, float], dt: float, current, previous) -> tuple:
-        """The rows' environment arguments of a step, ``(par, fields, cell data)``, or () without one:
-        the cells' position history from the chains of the past levels (docs/environment.md §5)."""
+        """The rows' environment arguments of a step, ``(par, fields, cell data)``, or Nones without
+        surroundings: the cells' position history from the chains of the past levels, where the law reads
+        positions (docs/environment.md §5)."""
         environment = self._environment
         if not environment.on:
-            return ()
+            return None, None, None
+        if not environment.reads_positions:
+            return environment.par, environment.fields, environment.cells
         chains = [self._kept_chain(current)] + ([self._kept_chain(previous)] if previous is not None else [])
         cells = environment.cell_data(chains, coefficients, dt)
         if not self._obstacles.on:
@@ -195,9 +192,6 @@ class BoxLevels:
         return muscles[0] + hook_active, muscles[1] + hook_torque
 
     def _row_extras(self, environment: tuple, t: float) -> tuple:
-        """The optional trailing arguments of ``solve_step``: the environment's, then the hooks' explicit
-        cell loads (None placeholders only when the loads need them, so a plain step is what it was)."""
-        loads = self._hook_cell_loads(t)
-        if loads is None:
-            return environment
-        return (*(environment or (None, None, None)), loads)
+        """The trailing inputs of the rows: the environment's (or Nones), then the hooks' explicit cell loads
+        (or None)."""
+        return (*environment, self._hook_cell_loads(t))

@@ -21,18 +21,12 @@ import numpy as np
 
 from fem_rod.physics.obstacles import (_as3, cells_to_nodes, contact_range, law_parameters, obstacle_force_sum,
                                        obstacle_index, packed_data, pair_gaps)
-from fem_rod.scene.obstacles import R_RADIUS, R_X, R_Y
+from fem_rod.constants import R_RADIUS, R_X, R_Y
 
 MARGIN_FLOOR = 0.02     # in L: the least margin, whatever the speeds
 FIRST_MARGIN = 0.1      # in L: the margin of the first step (no motion known yet)
 KEPT_STEPS = 4          # a list's margin covers this many steps' motion (a rebuild every few steps)
 MISSED_OBSTACLE = "an obstacle came into contact range that the step's candidate lists did not hold"
-
-
-def scene_obstacles(scene):
-    """The scene's :class:`~fem_rod.scene.obstacles.Obstacles`, or None."""
-    environment = getattr(scene, "environment", None)
-    return getattr(environment, "obstacles", None) if environment is not None else None
 
 
 @numba.njit(cache=True)
@@ -98,7 +92,7 @@ class BoxObstacles:
     """Index, law and per-step candidate columns of one box solver's obstacles (``on`` False without)."""
 
     def __init__(self, scene):
-        obstacles = scene_obstacles(scene)
+        obstacles = scene.obstacles
         self.on = obstacles is not None
         if not self.on:
             return

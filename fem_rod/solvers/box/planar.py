@@ -29,6 +29,7 @@ from fem_rod.solvers.base import Sample, StepReport
 from fem_rod.solvers.box.obstacles import MISSED_OBSTACLE
 from fem_rod.solvers.box import planar_equations as eq
 from fem_rod.solvers.box.levels import BoxLevels
+from fem_rod.solvers.box.newton_step import solve_step
 from fem_rod.solvers.box.planar_equations import CURV, T_NOR, T_TAN, THETA, V_NOR, V_TAN
 from fem_rod.solvers.newton import step_report
 from fem_rod.solvers.sampling import PrimalFields, complete_sample, planar_frames
@@ -64,12 +65,12 @@ class StepInputs:
     torque: np.ndarray
     par: np.ndarray
     r_history: np.ndarray
-    environment: tuple = ()   # the rows' trailing arguments: environment, hook loads (BoxLevels._row_extras)
+    environment: tuple = (None, None, None, None)   # the surroundings' and hook loads (BoxLevels._row_extras)
 
     @property
     def rows(self) -> tuple:
-        """``(history, strain_history, active, torque, par)``: the kernels' arguments, in their order."""
-        return self.history, self.strain_history, self.active, self.torque, self.par
+        """The rows' inputs (:func:`~fem_rod.solvers.box.planar_equations.assemble`), in their order."""
+        return self.history, self.strain_history, self.active, self.torque, self.par, *self.environment
 
 
 class PlanarBoxSolver(BoxLevels):
@@ -188,9 +189,9 @@ class PlanarBoxSolver(BoxLevels):
         inputs = self.step_inputs(t_new)
         guess = self._predictor(inputs.dt)
         numerics = self.scene.numerics
-        y_new, status, iterations, residual, newton_step = eq.solve_step(
-            *inputs.rows, guess, numerics.newton_tol, numerics.residual_tol, numerics.newton_max_iter, 1.0 / 64.0,
-            *inputs.environment)
+        y_new, status, iterations, residual, newton_step = solve_step(
+            guess, inputs.rows, None, *eq.BANDS, numerics.newton_tol, numerics.residual_tol,
+            numerics.newton_max_iter, 1.0 / 64.0)
         report = step_report(status, iterations, residual, newton_step, numerics.newton_max_iter)
         self.newton_iterations += report.iterations
         if not report.converged:

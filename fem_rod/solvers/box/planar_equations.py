@@ -5,19 +5,21 @@ Unknowns per node, ``y = [T_τ, T_n, V_τ, V_n, θ, Ω_b]`` (local components,
 unknown (``ε = T_τ/EA``, or the Kelvin–Voigt law with ``alpha_axial``), so the
 inextensible limit ``1/EA = 0`` is regular. With ``w = ∂θ/∂t``, ``e = 1 + ε``:
 
-    ∂T_τ/∂s - Ω_b T_n + e F_τ - m (∂V_τ/∂t - w V_n) = 0      tangential momentum
-    ∂T_n/∂s + Ω_b T_τ + e F_n - m (∂V_n/∂t + w V_τ) = 0      normal momentum
+    ∂T_τ/∂s - Ω_b T_n + f_τ - m (∂V_τ/∂t - w V_n) = 0        tangential momentum
+    ∂T_n/∂s + Ω_b T_τ + f_n - m (∂V_n/∂t + w V_τ) = 0        normal momentum
     ∂V_τ/∂s - Ω_b V_n - ∂ε/∂t = 0                           compatibility (τ)
     ∂V_n/∂s + Ω_b V_τ - e w = 0                             compatibility (n)
     ∂θ/∂s - Ω_b = 0                                         kinematics
-    ∂M_b/∂s + e^pT T_n + e^pQ Q_b = 0                       moment balance
+    ∂M_b/∂s + e^pT T_n + e^pQ Q_b + q_b = 0                 moment balance
 
 ``M_b = EI (Ω_b + α ∂Ω_b/∂t) - M_act``, ``(pT, pQ) = (3, 2)`` (Tjavaras) or
 ``(1, 0)`` (Kirchhoff). The box for cell ``k+½`` evaluates every undifferentiated
 term at the cell mean of its two nodes, ``∂/∂s`` as the nodal difference over
 ``Δs`` and ``∂/∂t`` with the BDF rule of the scheme; the moment is evaluated at
-the nodes first, then differenced (§7). Gravity adds ``m g`` (local components
-``g·τ``, ``g·n`` at the cell's mean angle) to the momentum rows.
+the nodes first, then differenced (§7). ``(f, q)`` is the load of the surroundings per
+unstretched length (the ground's friction, a slope, a medium, obstacles:
+:mod:`fem_rod.solvers.box.environment`), in the cell's frame. Gravity adds ``m g`` (local
+components ``g·τ``, ``g·n`` at the cell's mean angle) to the momentum rows.
 
 End rows (§6), three at each end, chosen by the end's parameters (``E_*``):
 ``(T_τ, T_n) = `` the end force or ``(V_τ, V_n) = `` the end velocity (given in local
@@ -38,7 +40,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from fem_rod.physics.friction import friction_and_slopes
 from fem_rod.physics.material import moment_component, strain_from_tension, strain_slope
 from fem_rod.solvers import newton
 from fem_rod.solvers.box.environment import planar_cell_terms, planar_scratch
@@ -51,14 +52,14 @@ BANDS = (8, 8)  # (lower, upper) bandwidths of the Newton matrix
 BAND_OFFSET = BANDS[0] + BANDS[1]  # A[i, j] is ab[j, BAND_OFFSET + i - j] (LAPACK layout)
 
 # Layout of the parameter vector handed to the kernels.
-P_DS, P_C0, P_MASS, P_COMPLIANCE, P_ALPHA_AXIAL, P_EI, P_ALPHA, P_KAPPA2, P_KF, P_KB, P_EPSV, \
-    P_PT, P_PQ, P_GROUND, P_STATIC, P_GRAVITY, P_GX, P_GY = range(18)
+P_DS, P_C0, P_MASS, P_COMPLIANCE, P_ALPHA_AXIAL, P_EI, P_ALPHA, P_PT, P_PQ, P_STATIC, P_GRAVITY, P_GX, \
+    P_GY = range(13)
 # Each end's boundary rows (all zero: a free, unloaded end):
 # rows on V (1) or T (0); target vector global (1, rotate by θ) or local (0); the vector;
 # third row on θ (1) or M_b (0); its target.
 E_KINEMATIC, E_GLOBAL, E_X, E_Y, E_HOLD_ANGLE, E_VALUE = range(6)
 N_END = 6
-P_TAIL = 18
+P_TAIL = 13
 P_HEAD = P_TAIL + N_END
 N_PARAMS = P_HEAD + N_END
 
@@ -103,18 +104,13 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     vt_rate = c0 * vt + 0.5 * (hl[2] + hr[2])
     vn_rate = c0 * vn + 0.5 * (hl[3] + hr[3])
     w = c0 * 0.5 * (yl[4] + yr[4]) + 0.5 * (hl[4] + hr[4])
-    ft = fn = 0.0
-    dft_dvt = dft_dvn = dfn_dvt = dfn_dvn = 0.0
-    if par[P_GROUND] > 0.0:
-        ft, fn, dft_dvt, dft_dvn, dfn_dvt, dfn_dvn = friction_and_slopes(
-            vt, vn, par[P_KAPPA2], par[P_KF], par[P_KB], par[P_EPSV])
     ml = nodal_moment(yl[5], hl[5], mal, par)
     mr = nodal_moment(yr[5], hr[5], mar, par)
     p_t, p_q = int(par[P_PT]), int(par[P_PQ])
     e_pt = e ** p_t
     e_pq = e ** p_q
-    out[0] = (yr[0] - yl[0]) / ds - kb * tn + e * ft - mass * (vt_rate - w * vn)
-    out[1] = (yr[1] - yl[1]) / ds + kb * tt + e * fn - mass * (vn_rate + w * vt)
+    out[0] = (yr[0] - yl[0]) / ds - kb * tn - mass * (vt_rate - w * vn)
+    out[1] = (yr[1] - yl[1]) / ds + kb * tt - mass * (vn_rate + w * vt)
     out[2] = (yr[2] - yl[2]) / ds - kb * vn - eps_rate
     g_t = g_n = 0.0
     if par[P_GRAVITY] > 0.0:
@@ -150,15 +146,14 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     if not with_jacobian:
         return
     g = np.zeros((N_FIELDS, N_FIELDS))  # ∂G/∂u
-    g[0, 0] = eps_slope * ft
     g[0, 1] = -kb
-    g[0, 2] = e * dft_dvt - mass * c0
-    g[0, 3] = e * dft_dvn + mass * w
+    g[0, 2] = -mass * c0
+    g[0, 3] = mass * w
     g[0, 4] = mass * c0 * vn
     g[0, 5] = -tn
-    g[1, 0] = kb + eps_slope * fn
-    g[1, 2] = e * dfn_dvt - mass * w
-    g[1, 3] = e * dfn_dvn - mass * c0
+    g[1, 0] = kb
+    g[1, 2] = -mass * w
+    g[1, 3] = -mass * c0
     g[1, 4] = -mass * c0 * vt
     g[1, 5] = tt
     g[2, 0] = -c0 * eps_slope
@@ -231,18 +226,37 @@ def end_rows(y, h, active, par, base, out, jac):
 
 
 @numba.njit(cache=True)
-def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, env_par=None, env_fields=None, env_cells=None,
-             loads=None):
+def rows_of_cell(y, h, he, active, torque, par, out, jac_left, jac_right, with_jacobian, env_par, env_fields,
+                 env_cells, env_scratch, loads, k):
+    """:func:`box_rows` of cell ``k`` with the surroundings and the explicit loads the step has."""
+    if loads is None:   # (`is None` tests of arguments: numba prunes the branches it cannot type)
+        if env_par is None:
+            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1], torque[k], par, out,
+                     jac_left, jac_right, with_jacobian)
+        else:
+            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1], torque[k], par, out,
+                     jac_left, jac_right, with_jacobian, env_par, env_fields, env_cells[k], env_scratch)
+    else:
+        if env_par is None:
+            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1], torque[k], par, out,
+                     jac_left, jac_right, with_jacobian, None, None, None, None, loads[k])
+        else:
+            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1], torque[k], par, out,
+                     jac_left, jac_right, with_jacobian, env_par, env_fields, env_cells[k], env_scratch, loads[k])
+
+
+@numba.njit(cache=True)
+def assemble(y, inputs, ab, rhs, with_jacobian):
     """Residual ``rhs`` (flat, rows ordered tail BC, boxes, head BC) and band matrix ``ab``.
 
-    ``env_par``, ``env_fields``, ``env_cells`` (one row a cell): the environment, if the scene has one;
-    ``loads`` (N-1, 3): explicit extra loads of the cells (global f_x, f_y and q_z), or None.
-
-    ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`).
-
-    ``h``/``he``: history parts of ∂y/∂t and ∂ε/∂t at the nodes (∂y/∂t = c0 y + h);
-    ``active``: M_act at the nodes; ``torque``: Q_b at the cell midpoints.
+    ``inputs`` = ``(h, he, active, torque, par, env_par, env_fields, env_cells, loads)``:
+    ``h``/``he`` the history parts of ∂y/∂t and ∂ε/∂t at the nodes (∂y/∂t = c0 y + h);
+    ``active`` M_act at the nodes; ``torque`` Q_b at the cell midpoints; ``par`` the ``P_*``
+    parameters; ``env_par``, ``env_fields``, ``env_cells`` (one row a cell) the surroundings, or None
+    when the scene has none; ``loads`` (N-1, 3) explicit extra loads of the cells (global f_x, f_y and
+    q_z), or None. ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`).
     """
+    h, he, active, torque, par, env_par, env_fields, env_cells, loads = inputs
     n_nodes = y.shape[0]
     offset = BAND_OFFSET
     last = n_nodes - 1
@@ -260,22 +274,8 @@ def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, env_par=None
     env_scratch = planar_scratch()   # the environment's work space (unused without one)
     for k in range(last):
         row0 = TAIL_ROWS + N_FIELDS * k
-        if loads is None:   # (simple `is None` tests: numba prunes the branches it cannot type)
-            if env_par is None:
-                box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
-                         torque[k], par, out, jac_left, jac_right, with_jacobian)
-            else:
-                box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
-                         torque[k], par, out, jac_left, jac_right, with_jacobian, env_par, env_fields, env_cells[k],
-                         env_scratch)
-        else:
-            if env_par is None:
-                box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
-                         torque[k], par, out, jac_left, jac_right, with_jacobian, None, None, None, None, loads[k])
-            else:
-                box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1],
-                         torque[k], par, out, jac_left, jac_right, with_jacobian, env_par, env_fields, env_cells[k],
-                         env_scratch, loads[k])
+        rows_of_cell(y, h, he, active, torque, par, out, jac_left, jac_right, with_jacobian, env_par, env_fields,
+                     env_cells, env_scratch, loads, k)
         for i in range(N_FIELDS):
             rhs[row0 + i] = out[i]
         if not with_jacobian:
@@ -287,39 +287,3 @@ def assemble(y, h, he, active, torque, par, ab, rhs, with_jacobian, env_par=None
                 ab[col, offset + row - col] = jac_left[i, j]
                 col += N_FIELDS
                 ab[col, offset + row - col] = jac_right[i, j]
-
-
-@numba.njit(cache=True)
-def solve_step(history, strain_history, active, torque, par, y0, tol, residual_tol, max_iter, min_step,
-               env_par=None, env_fields=None, env_cells=None, loads=None):
-    """Newton solve of one time step (pattern and convergence test of :mod:`fem_rod.solvers.newton`).
-
-    Returns (y, status, iterations, scaled residual, scaled full Newton step).
-    """
-    ab, rhs, delta, ipiv, ints, weights = newton.workspace(y0.size, BANDS[0], BANDS[1])
-    y = y0.copy()
-    trial = np.empty_like(y)
-    assemble(y, history, strain_history, active, torque, par, ab, rhs, True, env_par, env_fields, env_cells, loads)
-    norm = newton.norm(rhs)
-    residual, newton_step = np.inf, np.inf
-    for iteration in range(1, max_iter + 1):
-        newton.row_weights(ab, y, BANDS[0], BANDS[1], weights)
-        status = newton.newton_direction(ab, rhs, delta, ipiv, ints)
-        if status != newton.CONVERGED:
-            return y, status, iteration, residual, newton_step
-        step = 1.0
-        while True:
-            newton.trial_point(y, delta, step, trial)
-            assemble(trial, history, strain_history, active, torque, par, ab, rhs, False, env_par, env_fields,
-                     env_cells, loads)
-            trial_norm = newton.norm(rhs)
-            if newton.line_search_done(trial_norm, norm, step, min_step):
-                break
-            step *= 0.5
-        status, residual, newton_step = newton.accept_update(y, trial, delta, rhs, weights, 0, tol,
-                                                             residual_tol)
-        if status >= 0:
-            return y, status, iteration, residual, newton_step
-        assemble(y, history, strain_history, active, torque, par, ab, rhs, True, env_par, env_fields, env_cells, loads)
-        norm = newton.norm(rhs)
-    return y, newton.MAX_ITER, max_iter, residual, newton_step

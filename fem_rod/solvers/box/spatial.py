@@ -32,6 +32,7 @@ from fem_rod.solvers.base import Sample, StepReport
 from fem_rod.solvers.box.obstacles import MISSED_OBSTACLE
 from fem_rod.solvers.box import spatial_equations as eq
 from fem_rod.solvers.box.levels import BoxLevels
+from fem_rod.solvers.box.newton_step import solve_step
 from fem_rod.solvers.newton import step_report
 from fem_rod.solvers.sampling import PrimalFields, complete_sample
 from fem_rod.solvers.state import predictor_change
@@ -80,8 +81,6 @@ class SpatialBoxSolver(BoxLevels):
     def _model_parameters(self, scene: Scene, par: np.ndarray) -> None:
         par[eq.P_GJ] = scene.body.torsion_stiffness
         par[eq.P_ROTARY] = scene.body.polar_inertia
-        if scene.ground is not None:
-            par[eq.P_SUPPORT] = scene.ground.support_damping
 
     def _initial_level(self, scene: Scene) -> Level:
         n = self.s.size
@@ -180,10 +179,11 @@ class SpatialBoxSolver(BoxLevels):
         guess = self._predictor(dt)
         numerics = self.scene.numerics
         environment = self._environment_arguments((a1, a2), dt, current, previous)
-        y_new, status, iterations, residual, newton_step = eq.solve_step(
-            history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, guess,
-            numerics.newton_tol, numerics.residual_tol, numerics.newton_max_iter, 1.0 / 64.0,
-            *self._row_extras(environment, t_new))
+        inputs = (history, strain_history, beta_past, omega_coef, twist_history, active, torque, par,
+                  *self._row_extras(environment, t_new))
+        y_new, status, iterations, residual, newton_step = solve_step(
+            guess, None, inputs, *eq.BANDS, numerics.newton_tol, numerics.residual_tol, numerics.newton_max_iter,
+            1.0 / 64.0)
         report = step_report(status, iterations, residual, newton_step, numerics.newton_max_iter)
         self.newton_iterations += report.iterations
         if not report.converged:

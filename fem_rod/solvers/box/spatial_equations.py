@@ -8,16 +8,16 @@ Unknowns per node, local components::
 solver, so ``1/EA = 0`` is the regular inextensible limit. With ``e = 1 + ε``,
 ``e1 = τ = (1, 0, 0)`` and ``ω`` the angular velocity, the 13 rows of a box are::
 
-    ∂T/∂s + Ω×T + e F - m (∂V/∂t + ω×V) = 0                             linear momentum (3)
+    ∂T/∂s + Ω×T + f - m (∂V/∂t + ω×V) = 0                               linear momentum (3)
     ∂V/∂s + Ω×V - ∂ε/∂t e1 - e ω×e1 = 0                                 compatibility (3)
     ∂β/∂s - ½ Gᵀ(β) Ω = 0                                               kinematics (4)
-    ∂M/∂s + Ω×M + e^pT e1×T + e^pQ Q - J (∂ω_τ/∂t e1 + ω_τ ω×e1) = 0     moment balance (3)
+    ∂M/∂s + Ω×M + e^pT e1×T + e^pQ Q + q - J (∂ω_τ/∂t e1 + ω_τ ω×e1) = 0 moment balance (3)
 
 ``M = K (Ω + α ∂Ω/∂t) - M_act`` with ``K = diag(GJ, EI, EI)`` (Kelvin–Voigt damping of
 torsion and bending), ``(pT, pQ) = (3, 2)`` (Tjavaras) or ``(1, 0)`` (Kirchhoff), ``J``
 the polar rotary inertia about ``τ`` that fixes the torsion gauge (docs/box_method.md).
-``F`` is the friction of §4 per stretched length, with ``n`` the in-plane normal
-``k×τ/|k×τ|``, whose local components are ``(0, b_z, -n_z)/sqrt(n_z² + b_z²)``.
+``(f, q)`` is the load of the surroundings per unstretched length (the ground's friction, contact,
+a medium, obstacles: :mod:`fem_rod.solvers.box.environment`), in the cell's frame.
 
 Box of cell ``k+½``: undifferentiated terms at the cell mean ``ū`` of the two nodes'
 local components, ``∂/∂s`` as the nodal difference over ``Δs``, ``∂/∂t`` by the BDF
@@ -57,7 +57,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from fem_rod.physics.friction import friction_and_slopes, in_plane_normal_local
 from fem_rod.physics.material import moment_component, strain_from_tension
 from fem_rod.physics.rotations import C_matrix, C_matrix_beta, relative_rotation_vector_into, tan_over_x
 from fem_rod.solvers import newton
@@ -79,15 +78,15 @@ D_V_HISTORY, D_STRAIN_HISTORY, D_K_HISTORY, D_ACTIVE, D_TORQUE, D_TWIST_HISTORY 
 N_CELL_DATA = 14
 
 # Layout of the parameter vector handed to the kernels.
-P_DS, P_C0, P_MASS, P_COMPLIANCE, P_ALPHA_AXIAL, P_EI, P_GJ, P_ALPHA, P_KAPPA2, P_KF, P_KB, P_EPSV, \
-    P_PT, P_PQ, P_GROUND, P_ROTARY, P_STATIC, P_GRAVITY, P_GX, P_GY, P_GZ, P_SUPPORT = range(22)
+P_DS, P_C0, P_MASS, P_COMPLIANCE, P_ALPHA_AXIAL, P_EI, P_GJ, P_ALPHA, P_PT, P_PQ, P_ROTARY, P_STATIC, \
+    P_GRAVITY, P_GX, P_GY, P_GZ = range(16)
 # Each end's six boundary rows (all zero: a free, unloaded end): rows 0–2 on V (1) or T (0),
 # their target global (1, turned by C(β)) or local (0), the target; rows 3–5 the held
 # orientation (1) or M (0), the moment global (1) or local (0), the moment, the held β.
 E_KINEMATIC, E_GLOBAL, E_VECTOR, E_HOLD = 0, 1, 2, 5
 E_MOMENT_GLOBAL, E_MOMENT, E_BETA = 6, 7, 10
 N_END = 14
-P_TAIL = P_SUPPORT + 1
+P_TAIL = P_GZ + 1
 P_HEAD = P_TAIL + N_END
 N_PARAMS = P_HEAD + N_END
 
@@ -169,27 +168,10 @@ def cell_terms(z, data, par, out, env_par=None, env_fields=None, env_cell=None, 
     mn = moment_component(par[P_EI], kn, c0 * kn + data[D_K_HISTORY + 1], alpha, data[D_ACTIVE + 1])
     mb = moment_component(par[P_EI], kb, c0 * kb + data[D_K_HISTORY + 2], alpha, data[D_ACTIVE + 2])
 
-    ft = fn = fb = 0.0 * vt
-    if par[P_GROUND] > 0.0:
-        normal_n, normal_b = in_plane_normal_local(b0, b1, b2, b3)
-        f_tan, f_nor, _, _, _, _ = friction_and_slopes(vt, vn * normal_n + vb * normal_b, par[P_KAPPA2],
-                                                       par[P_KF], par[P_KB], par[P_EPSV])
-        ft, fn, fb = f_tan, f_nor * normal_n, f_nor * normal_b
-        if par[P_SUPPORT] > 0.0:   # the plane carries the body: -c V_z k, in local components
-            tau_z = 2.0 * (b1 * b3 - b0 * b2)          # C[0, 2] = τ·k
-            n_z = 2.0 * (b2 * b3 + b0 * b1)            # C[1, 2] = n·k
-            b_z = b0 * b0 - b1 * b1 - b2 * b2 + b3 * b3  # C[2, 2] = b·k
-            norm2 = b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3
-            v_z = (vt * tau_z + vn * n_z + vb * b_z) / norm2
-            support = par[P_SUPPORT] * v_z / norm2
-            ft = ft - support * tau_z
-            fn = fn - support * n_z
-            fb = fb - support * b_z
-
-    # linear momentum: Ω×T + e F - m (∂V/∂t + ω×V)
-    out[0] = kn * tb - kb * tn + e * ft - mass * (vt_rate + wn * vb - wb * vn)
-    out[1] = kb * tt - kt * tb + e * fn - mass * (vn_rate + wb * vt - wt * vb)
-    out[2] = kt * tn - kn * tt + e * fb - mass * (vb_rate + wt * vn - wn * vt)
+    # linear momentum: Ω×T - m (∂V/∂t + ω×V)
+    out[0] = kn * tb - kb * tn - mass * (vt_rate + wn * vb - wb * vn)
+    out[1] = kb * tt - kt * tb - mass * (vn_rate + wb * vt - wt * vb)
+    out[2] = kt * tn - kn * tt - mass * (vb_rate + wt * vn - wn * vt)
     if par[P_GRAVITY] > 0.0:   # m C(β̄) g / |β̄|²: the frame of the cell mean, normalised
         scale = mass / (b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3)
         gx, gy, gz = par[P_GX], par[P_GY], par[P_GZ]
@@ -307,18 +289,20 @@ def end_rows(y, moment, slopes, par, base, out, jac):
 
 
 @numba.njit(cache=True)
-def assemble(y, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par,
-             ab, rhs, with_jacobian, env_par=None, env_fields=None, env_cells=None, loads=None):
+def assemble(y, inputs, ab, rhs, with_jacobian):
     """Residual ``rhs`` (flat; rows: tail BC, boxes, head BC) and band matrix ``ab``.
 
-    ``history``/``strain_history``/``twist_history``: history parts of the BDF rates of
+    ``inputs`` = ``(history, strain_history, beta_past, omega_coef, twist_history, active, torque, par,
+    env_par, env_fields, env_cells, loads)``: ``history``/``strain_history``/``twist_history``: history parts of
     ``y``, ``ε`` and ``ω_τ`` at the nodes (``∂y/∂t = c0 y + h``); ``beta_past`` (2, N, 4) the
     frames of the two previous levels, ``omega_coef = [a1/Δt, a2/Δt]``; ``active`` (N, 3)
     the active moment at the nodes, ``torque`` (N-1, 3) Q at the cell midpoints (local).
     ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`). ``env_par``, ``env_fields``,
-    ``env_cells`` (one row a cell): the environment, if the scene has one; ``loads`` (N-1, 6): explicit
-    extra force and couple of the cells (global), or None.
+    ``env_cells`` (one row a cell): the surroundings, or None when the scene has none; ``loads`` (N-1, 6):
+    explicit extra force and couple of the cells (global), or None.
     """
+    (history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, env_par, env_fields,
+     env_cells, loads) = inputs
     n_nodes = y.shape[0]
     last = n_nodes - 1
     offset = BAND_OFFSET
@@ -404,41 +388,3 @@ def assemble(y, history, strain_history, beta_past, omega_coef, twist_history, a
                             value += 0.5 * g_z[i, N_FIELDS + c] * omega_beta[node, c, j - BETA0]
                     col = N_FIELDS * node + j
                     ab[col, offset + row - col] = value
-
-
-@numba.njit(cache=True)
-def solve_step(history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, y0, tol,
-               residual_tol, max_iter, min_step, env_par=None, env_fields=None, env_cells=None, loads=None):
-    """Newton solve of one time step (pattern and convergence test of :mod:`fem_rod.solvers.newton`).
-
-    Returns (y, status, iterations, scaled residual, scaled full Newton step).
-    """
-    ab, rhs, delta, ipiv, ints, weights = newton.workspace(y0.size, BANDS[0], BANDS[1])
-    y = y0.copy()
-    trial = np.empty_like(y)
-    assemble(y, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, ab, rhs,
-             True, env_par, env_fields, env_cells, loads)
-    norm = newton.norm(rhs)
-    residual, newton_step = np.inf, np.inf
-    for iteration in range(1, max_iter + 1):
-        newton.row_weights(ab, y, BANDS[0], BANDS[1], weights)
-        status = newton.newton_direction(ab, rhs, delta, ipiv, ints)
-        if status != newton.CONVERGED:
-            return y, status, iteration, residual, newton_step
-        step = 1.0
-        while True:
-            newton.trial_point(y, delta, step, trial)
-            assemble(trial, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par,
-                     ab, rhs, False, env_par, env_fields, env_cells, loads)
-            trial_norm = newton.norm(rhs)
-            if newton.line_search_done(trial_norm, norm, step, min_step):
-                break
-            step *= 0.5
-        status, residual, newton_step = newton.accept_update(y, trial, delta, rhs, weights, 0, tol,
-                                                             residual_tol)
-        if status >= 0:
-            return y, status, iteration, residual, newton_step
-        assemble(y, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, ab, rhs,
-                 True, env_par, env_fields, env_cells, loads)
-        norm = newton.norm(rhs)
-    return y, newton.MAX_ITER, max_iter, residual, newton_step

@@ -74,7 +74,7 @@ class BoxStep:
         size = self.y.size
         ab = np.zeros((size, 2 * BANDS[0] + BANDS[1] + 1))
         rhs = np.empty(size)
-        eq.assemble(self.y, *inputs.rows, ab, rhs, True, *inputs.environment)
+        eq.assemble(self.y, inputs.rows, ab, rhs, True)
         self.lu, self.pivots, info = dgbtrf(np.asfortranarray(ab.T), BANDS[0], BANDS[1])
         if info != 0:
             raise StepFactorError(f"the Jacobian of the step to t = {inputs.t:.6g} is singular (dgbtrf info {info})")
@@ -89,7 +89,7 @@ class BoxStep:
         """The rows at the base unknowns ``y_n`` with other inputs (a shadow's)."""
         ab = np.empty((1, 1))
         rhs = np.empty(self.y.size)
-        eq.assemble(self.y, *inputs.rows, ab, rhs, False, *inputs.environment)
+        eq.assemble(self.y, inputs.rows, ab, rhs, False)
         return rhs
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
@@ -147,8 +147,8 @@ class BoxStep:
         inputs = self.inputs
         ab = np.empty((1, 1))
         rhs = np.empty(self.y.size)
-        eq.assemble(self.y, history, strain_history, inputs.active, inputs.torque, inputs.par, ab, rhs, False,
-                    *inputs.environment)
+        eq.assemble(self.y, (history, strain_history, inputs.active, inputs.torque, inputs.par, *inputs.environment),
+                    ab, rhs, False)
         return rhs
 
     # -- the state's tangent -------------------------------------------------

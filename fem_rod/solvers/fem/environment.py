@@ -1,9 +1,10 @@
-"""Where the environment enters the FEM solvers (docs/environment.md §5, "Weak forms").
+"""Where the surroundings enter the FEM solvers (docs/environment.md §5, "Weak forms").
 
 :class:`FemEnvironment` holds the :class:`~fem_rod.forms.environment.EnvironmentCoefficients`
 of a scene (constants from :func:`fem_rod.physics.environment.environment_parameters`, the
-same numbers the box rows read) and refreshes the fields' Taylor coefficients (P1
-functions at the nodes) from the numpy fields at the current Newton iterate:
+same numbers the box rows read): the flat default's friction constants, or an ``[environment]``
+table's, whose fields' Taylor coefficients (P1 functions at the nodes) it refreshes from the
+numpy fields at the current Newton iterate:
 :meth:`FemEnvironment.update` is called before every residual and Jacobian assembly
 (:class:`fem_rod.solvers.fem.stepping.FemStepping`).
 """
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fem_rod.forms.environment import EnvironmentCoefficients, EnvironmentFields
+from fem_rod.forms.environment import EnvironmentCoefficients, EnvironmentFields, EnvironmentTable
 from fem_rod.physics import environment as law
 from fem_rod.physics.fields import evaluate_field
 from fem_rod.solvers.fem import compat
@@ -27,41 +28,50 @@ FIELD_SLOTS = (
 
 
 class FemEnvironment:
-    """The environment coefficients of one FEM solver and their per-iterate refresh."""
+    """The coefficients of the surroundings of one FEM solver and their per-iterate refresh: the flat
+    default's friction constants, or an ``[environment]`` table's constants and fields."""
 
     def __init__(self, solver):
         scene = solver.scene
         self.par, self.program = law.environment_parameters(scene)
         par = self.par
-        mesh = solver.mesh
         constant = solver._constant
+        support = constant(par[law.EP_SUPPORT]) if solver.dim == 3 else None
+        self._mapped = []
+        self.obstacles = None
+        if scene.environment is None:   # the flat default: its friction constants only
+            self.coefficients = EnvironmentCoefficients(
+                constant(par[law.EP_KAPPA2]), constant(par[law.EP_KF]), constant(par[law.EP_KB]),
+                constant(par[law.EP_EPSV]), support)
+            return
+        mesh = solver.mesh
         uphill = compat.dolfinx.fem.Constant(mesh, np.array([par[law.EP_UP_X], par[law.EP_UP_Y], 0.0],
                                                             dtype=compat.ScalarType))
         scalar = compat.function_space(mesh, compat.element(mesh, "Lagrange", 1))
         plane = compat.function_space(mesh, compat.element(mesh, "Lagrange", 1, (2,)))
         triple = compat.function_space(mesh, compat.element(mesh, "Lagrange", 1, (3,)))
-        self._functions = {}
         fields = {"expansion_point": compat.function(plane)}
         for _, name, _ in FIELD_SLOTS:
             fields[name] = compat.function(scalar)
             fields[f"{name}_gradient"] = compat.function(plane)
         fields["height_hessian"] = compat.function(triple)
         self._functions = fields
-        self.fields = EnvironmentFields(**fields)
         gravity = par[law.EP_GRAVITY]
-        self.obstacles = FemObstacles(solver) if scene.environment.obstacles is not None else None
-        self.coefficients = EnvironmentCoefficients(
+        if scene.obstacles is not None:
+            self.obstacles = FemObstacles(solver)
+        table = EnvironmentTable(
             ground=constant(par[law.EP_GROUND]), contact=constant(par[law.EP_CONTACT]),
             inverse_gravity=constant(1.0 / gravity if gravity > 0 else 0.0), gravity=constant(gravity),
             slope_sin=constant(par[law.EP_SLOPE_SIN]), slope_cos=constant(par[law.EP_SLOPE_COS]), uphill=uphill,
             stiffness=constant(par[law.EP_STIFFNESS]), damping=constant(par[law.EP_DAMPING]),
             smoothing=constant(par[law.EP_SMOOTHING] if par[law.EP_SMOOTHING] > 0 else 1.0),
-            support=constant(par[law.EP_SUPPORT]), roll_radius=constant(par[law.EP_ROLL_RADIUS]),
-            static_ratio=constant(par[law.EP_STATIC_RATIO]),
+            roll_radius=constant(par[law.EP_ROLL_RADIUS]), static_ratio=constant(par[law.EP_STATIC_RATIO]),
             stribeck_speed=constant(par[law.EP_STRIBECK] if par[law.EP_STRIBECK] > 0 else 1.0),
-            eps_v=constant(par[law.EP_EPSV]), C_t=constant(par[law.EP_C_T]), C_n=constant(par[law.EP_C_N]),
-            fields=self.fields, obstacles=None if self.obstacles is None else self.obstacles.coefficients,
+            C_t=constant(par[law.EP_C_T]), C_n=constant(par[law.EP_C_N]), fields=EnvironmentFields(**fields),
             roll_arm=constant(par[law.EP_ROLL_ARM]) if solver.dim == 3 else None)
+        self.coefficients = EnvironmentCoefficients(
+            None, None, None, constant(par[law.EP_EPSV]), support if solver.dim == 3 else None, table,
+            None if self.obstacles is None else self.obstacles.coefficients)
         # node of every dof of the field spaces and of the position dofs
         n_nodes = solver.s.size
         node = lambda space: np.rint(space.tabulate_dof_coordinates()[:, 0] * (n_nodes - 1)).astype(int)  # noqa: E731

@@ -2,7 +2,7 @@
 
 :class:`FemObstacles` holds the :class:`~forms.obstacles.ObstacleCoefficients` (constants of
 the law, the same numbers the box kernel reads, and one vector P1 function of
-``RECORD * OBSTACLE_SLOTS`` components) and, before every residual and Jacobian assembly,
+``N_RECORD * OBSTACLE_SLOTS`` components) and, before every residual and Jacobian assembly,
 fills each node's slots with its nearest obstacles whose surface is within
 ``a + g_cut + SLOT_MARGIN`` of the node at the current Newton iterate (walls included,
 nearest first). Unused slots hold a peg ``FAR_AWAY``: exactly no force. The slots change
@@ -14,16 +14,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from fem_rod.forms.obstacles import OBSTACLE_SLOTS, RECORD, ObstacleCoefficients
-from fem_rod.physics.obstacles import (FAR_AWAY, L_DAMPING, L_EPS, L_RADIUS, L_SMOOTHING, L_STIFFNESS,
-                                       contact_range, law_parameters, obstacle_index, pair_gaps)
-from fem_rod.scene.obstacles import N_RECORD, PEG, R_KIND, R_X
-from fem_rod.solvers.box.obstacles import scene_obstacles
+from fem_rod.constants import (FAR_AWAY, L_DAMPING, L_EPS, L_RADIUS, L_SMOOTHING, L_STIFFNESS, N_RECORD,
+                               OBSTACLE_SLOTS, PEG, R_KIND, R_X)
+from fem_rod.forms.obstacles import ObstacleCoefficients
+from fem_rod.physics.obstacles import contact_range, law_parameters, obstacle_index, pair_gaps
 from fem_rod.solvers.fem import compat
 
 SLOT_MARGIN = 0.05      # in L: how far beyond the contact range a node still lists an obstacle
-
-assert RECORD == N_RECORD
 
 
 class TooManyContacts(RuntimeError):
@@ -42,13 +39,13 @@ class FemObstacles:
 
     def __init__(self, solver):
         scene = solver.scene
-        obstacles = scene_obstacles(scene)
+        obstacles = scene.obstacles
         self.on = obstacles is not None
         law = law_parameters(obstacles, scene.body.radius) if self.on else np.array([1.0, 0.0, 1.0, 1.0, 0.0])
         self.law = law
         mesh = solver.mesh
         constant = solver._constant
-        space = compat.function_space(mesh, compat.element(mesh, "Lagrange", 1, (RECORD * OBSTACLE_SLOTS,)))
+        space = compat.function_space(mesh, compat.element(mesh, "Lagrange", 1, (N_RECORD * OBSTACLE_SLOTS,)))
         self.slots = compat.function(space)
         self.coefficients = ObstacleCoefficients(
             stiffness=constant(law[L_STIFFNESS]), damping=constant(law[L_DAMPING]),
@@ -101,7 +98,7 @@ class FemObstacles:
         rows = np.repeat(np.arange(self._n_nodes), kept)
         rank = np.arange(rows.size) - np.repeat(np.cumsum(kept) - kept, kept)
         chosen = indices[offsets[rows] + rank]
-        table = np.tile(self._empty, (self._n_nodes, 1)).reshape(self._n_nodes, OBSTACLE_SLOTS, RECORD)
+        table = np.tile(self._empty, (self._n_nodes, 1)).reshape(self._n_nodes, OBSTACLE_SLOTS, N_RECORD)
         table[rows, rank] = records[chosen]
         table = table.reshape(self._n_nodes, -1)
         self.slots.x.array[:] = table[self._slot_nodes].ravel()

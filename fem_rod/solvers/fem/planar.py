@@ -69,7 +69,7 @@ class FemPlanarSolver(FemStepping):
         self.u, self.u_now, self.u_old = (compat.function(self.W) for _ in range(3))
         self.rate_now, self.rate_old = compat.function(self.W), compat.function(self.W)
         self.history, self.rate_history = compat.function(self.W), compat.function(self.W)
-        self._wave_space = self._load_space = self.angle_space
+        self._load_space = self.angle_space
 
     def _build_forms(self) -> None:
         scheme = Scheme(self._constant(1.0))

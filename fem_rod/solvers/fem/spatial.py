@@ -73,7 +73,6 @@ class FemSpatialSolver(FemStepping):
         self.u, self.u_now, self.u_old = function(self.W), function(self.W), function(self.W)
         self.rate_now, self.rate_old = function(self.W), function(self.W)
         self.history, self.rate_history = function(self.W), function(self.W)
-        self._wave_space = compat.function_space(mesh, element(mesh, "Lagrange", 1))
         self._load_space = compat.function_space(mesh, element(mesh, "Lagrange", 1, (3,)))
         # Local curvature of the accepted levels and its BDF history/rate, one value a cell.
         cell_space = compat.function_space(mesh, element(mesh, "DG", 0, (3,)))

@@ -16,7 +16,7 @@ back to PETSc's LU; both solvers do this.
 
 A solver using :class:`FemStepping` calls ``_set_up(scene)`` and provides ``_model``,
 ``_build_spaces`` (``W``, the Functions ``u, u_now, u_old, rate_now, rate_old, history,
-rate_history``, ``_wave_space``, ``field_dofs``, ``_state_fields`` (the dofs of position and rotation:
+rate_history``, ``_load_space``, ``field_dofs``, ``_state_fields`` (the dofs of position and rotation:
 Newton's step test), ``_kinematic_dofs``),
 ``_build_forms`` (with :meth:`_coefficients_of` and :meth:`_compile`),
 ``_set_initial_state``, ``_find_held_dofs`` (``_held_rows``/``_held_values``),
@@ -30,10 +30,10 @@ from collections import defaultdict
 import numpy as np
 import ufl
 
-from fem_rod.forms.coefficients import EndLoad, ExternalLoads, Friction, Inertia, Material, Muscles, RodCoefficients, \
-    Scheme
+from fem_rod.forms.coefficients import EndLoad, ExternalLoads, Inertia, Material, Muscles, RodCoefficients, Scheme
 from fem_rod.physics import ends as end_conditions
-from fem_rod.physics.actuation import moment_scale, muscle_loads, wave as actuation_wave
+from fem_rod.physics.actuation import muscle_loads
+from fem_rod.physics.environment import environment_of
 from fem_rod.solvers.base import Sample, StepReport
 from fem_rod.solvers.fem import compat, snes as newton
 from fem_rod.solvers.fem.environment import FemEnvironment
@@ -85,30 +85,19 @@ class FemStepping:
     def _coefficients_of(self, scheme: Scheme, natural_curvature, **material) -> RodCoefficients:
         """The coefficient families the scene names, as UFL constants (updated by :meth:`_update_coefficients`)."""
         scene, size = self.scene, self.dim
-        body, ground, act = scene.body, scene.ground, scene.actuation
+        body, act = scene.body, scene.actuation
         couple_size = 1 if self.dim == 2 else 3
         load = lambda: EndLoad(self._vector(size), self._vector(size),  # noqa: E731
                                self._constant(0.0) if couple_size == 1 else self._vector(3),
                                self._constant(0.0) if couple_size == 1 else self._vector(3))
-        friction = None
-        self.environment = FemEnvironment(self) if scene.environment is not None else None
-        if ground is not None and self.environment is None:   # with an environment, it carries the ground
-            friction = Friction(self._constant(ground.kappa2), self._constant(ground.forward_ratio),
-                                self._constant(ground.backward_ratio), self._constant(ground.eps_v),
-                                self._constant(ground.support_damping) if self.dim == 3 else None)
+        self.environment = FemEnvironment(self) if environment_of(scene) is not None else None
         # Muscles, end loads and extra loads are always built, zero where the scene has none: they
-        # only scale, and one compiled form then serves scenes with and without them (issue 10 §5).
-        self.wave = compat.function(self._wave_space)
-        self._wave_points = self._wave_space.tabulate_dof_coordinates()[:, 0].copy()
+        # only scale, and one compiled form then serves scenes with and without them.
+        # The muscles (docs/actuation.md): M_act and Q as P1 fields of local components, set each step.
         self._load_points = self._load_space.tabulate_dof_coordinates()[:, 0].copy()
-        single = (act is None or act.is_single_wave) and (self.hooks is None or not self.hooks.hooks.drives_muscles)
-        # Composed actuation (docs/actuation.md): M_act and Q as P1 fields of local components, set each step.
-        self._muscle_fields = None if single else (compat.function(self._load_space), compat.function(self._load_space))
-        muscles = Muscles(self.wave, self._constant(0.0 if act is None else moment_scale(act, body)),
-                          self._constant(1.0 if act is not None and single and act.mode == "torque" else 0.0),
-                          self._constant(0.0 if act is None or not single else act.out_of_plane)
-                          if self.dim == 3 else None,
-                          *(self._muscle_fields or ()))
+        self._muscle_fields = (compat.function(self._load_space), compat.function(self._load_space))
+        self._muscles_move = act is not None or (self.hooks is not None and self.hooks.hooks.drives_muscles)
+        muscles = Muscles(*self._muscle_fields)
         ends = (load(), load())
         space = compat.function_space(self.mesh, compat.element(self.mesh, "Lagrange", 2, (self.dim,)))
         couple_space = compat.function_space(self.mesh, compat.element(self.mesh, "Lagrange", 2, (3,))
@@ -122,7 +111,7 @@ class FemStepping:
             material=Material(self._constant(body.EI), self._constant(body.alpha), self._constant(body.compliance),
                               self._constant(body.alpha_axial), natural_curvature,
                               tuple(self._constant(float(p)) for p in body.moment_powers), **material),
-            inertia=inertia, gravity=self._vector(size), friction=friction, muscles=muscles, ends=ends,
+            inertia=inertia, gravity=self._vector(size), muscles=muscles, ends=ends,
             external=external, environment=None if self.environment is None else self.environment.coefficients)
 
     def _end_load_kinds(self) -> tuple:
@@ -157,15 +146,13 @@ class FemStepping:
         factor = end_conditions.load_factor(scene, t)
         if self.hooks is not None:
             self.hooks.prepare(self)
-        if self._muscle_fields is not None:
+        if self._muscles_move:
             active, torque = muscle_loads(scene.actuation, scene.body, self._load_points, t)
             if self.hooks is not None:
                 hook_active, hook_torque = self.hooks.muscles(self._load_points, self._load_points, t)
                 active, torque = active + hook_active, torque + hook_torque
             for function, values in zip(self._muscle_fields, (active, torque)):
                 function.x.array[:] = (values[:, 2] if self.dim == 2 else values).ravel()
-        if scene.actuation is not None and scene.actuation.is_single_wave:
-            self.wave.x.array[:] = actuation_wave(scene.actuation, self._wave_points, t)
         if scene.loads.gravity is not None:
             c.gravity.value[:] = factor * np.asarray(scene.loads.gravity[:self.dim])
         if c.ends is not None:

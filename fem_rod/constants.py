@@ -1,0 +1,30 @@
+"""Numbers that the numba kernels and the UFL forms share: regularisation cut-offs and array layouts.
+
+A plain module (no imports), so that the pure-UFL ``forms`` and the numba ``physics`` read the
+same values without depending on each other (docs/environment.md, docs/obstacles.md).
+"""
+
+# The smooth switch S(x) = (1 + tanh x)/2 is clamped beyond ±SWITCH_CLAMP, where tanh is ±1 to the last bit
+# of a double; the clamp keeps the derivative finite (UFL differentiates tanh through cosh(2x)).
+SWITCH_CLAMP = 20.0
+# The softplus φ(x) = ln(1 + eˣ) and the logistic σ = φ' are clamped at ±X_CUT: φ = x, σ = 1 above and
+# φ = σ = 0 below (e^-40 = 4e-18), so a contact law is exactly zero beyond the gap X_CUT δ.
+X_CUT = 40.0
+# The contact pressure that cannot pull, N(E, D) = η E φ((E - D)/(η E)): its width η, and no contact at all
+# for an elastic part E below E_FLOOR.
+NO_PULL_WIDTH = 0.02
+E_FLOOR = 1e-100
+# Step of the complex-step derivatives (exact to round-off for any step this small).
+COMPLEX_STEP = 1e-30
+
+# One obstacle as a record (a row of the obstacle table): kind, a point, a normal, radius, Coulomb μ.
+R_KIND, R_X, R_Y, R_Z, R_NX, R_NY, R_NZ, R_RADIUS, R_FRICTION = range(9)
+N_RECORD = 9
+PEG, WALL = 0.0, 1.0
+# The obstacles' law as a vector: stiffness k, damping c_o, smoothing δ, friction speed ε_o, rod radius a.
+L_STIFFNESS, L_DAMPING, L_SMOOTHING, L_EPS, L_RADIUS = range(5)
+N_LAW = 5
+# The FEM keeps the obstacles near each node in this many slots of one record each; an unused slot holds a
+# peg this far away (beyond every contact range: exactly no force).
+OBSTACLE_SLOTS = 4
+FAR_AWAY = 1e6
