@@ -20,16 +20,15 @@ default, or is absent if optional; ``--set ground=none``: no ground).
 from __future__ import annotations
 
 import copy
-import math
 import tomllib
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Optional
 
-import annotated_types
 from pydantic import BaseModel, ValidationError
 
 from fem_rod.scene.errors import SceneError, suggest as _suggest
 from fem_rod.scene.model import Scene
+from fem_rod.scene.schema_errors import bounds, explain, model_at
 from fem_rod.scene.units import SI_UNITS, SceneSI, si_equivalent, si_to_dimensionless
 
 # ``--set`` names of the dimensionless groups (MODEL.md §1) and numerics.
@@ -236,7 +235,7 @@ def _removal_problems(removed: list[tuple[str, ...]], units: str) -> list[str]:
     model = SceneSI if units == "SI" else Scene
     problems = []
     for keys in removed:
-        parent = _model_at(model, keys[:-1]) if len(keys) > 1 else model
+        parent = model_at(model, keys[:-1]) if len(keys) > 1 else model
         allowed = list(parent.model_fields) if parent is not None else []
         if keys[-1] not in allowed:
             where = ".".join(keys[:-1]) or "the top level"
@@ -267,7 +266,7 @@ def _validate(model: type[BaseModel], data: dict, label: str, si: Optional[Scene
         for err in exc.errors():
             loc = tuple(str(p) for p in err["loc"])
             told = None if si is None or loc[:2] in by_group or loc[:1] in by_group else _explain_si(err, si)
-            lines.append(told or _explain(model, err))
+            lines.append(told or explain(model, err, _si_unit(loc) if model is SceneSI else ""))
         raise SceneError(lines, label) from None
 
 
@@ -292,7 +291,7 @@ def _explain_si(err: Mapping[str, Any], si: SceneSI) -> Optional[str]:
     else:
         shown = f"{user!r}{unit_text}"
     canonical = ".".join(loc)
-    low, high = _bounds(Scene, _field_path(loc))
+    low, high = bounds(Scene, _field_path(loc))
     if err["type"] in ("greater_than", "greater_than_equal") and low is not None:
         message = f"must be {low[0]} {low[1] * factor:.4g}{unit_text}"
     elif err["type"] in ("less_than", "less_than_equal") and high is not None:
@@ -353,91 +352,3 @@ def _si_unit(loc: tuple[str, ...]) -> str:
     if loc[:2] == ("actuation", "components") and len(loc) == 4 and loc[3] == "speed":
         return "m/s"
     return SI_UNITS.get(loc[:2], "")
-
-
-def _explain(model: type[BaseModel], err: Mapping[str, Any]) -> str:
-    loc = tuple(str(p) for p in err["loc"])
-    where = ".".join(loc) or "(top level)"
-    kind = err["type"]
-    given = err.get("input")
-    if kind == "extra_forbidden":
-        parent = _model_at(model, loc[:-1])
-        allowed = list(parent.model_fields) if parent is not None else []
-        hint = _suggest(loc[-1], allowed)
-        section = ".".join(loc[:-1]) or "the top level"
-        return f"unknown key {loc[-1]!r} in [{section}]{hint}; allowed keys: {', '.join(allowed)}"
-    if kind == "missing":
-        return f"{where}: required value is missing"
-    unit = _si_unit(loc) if model is SceneSI else ""
-    bounds = _bounds_text(model, loc)
-    if unit and bounds.endswith(")"):
-        bounds = f"{bounds[:-1]} {unit})"
-    unit_text = f" {unit}" if unit else ""
-    if kind == "finite_number" or (isinstance(given, float) and not math.isfinite(given)):
-        return f"{where} = {given!r}{unit_text}: must be a finite number{bounds}"
-    shown = f" = {given!r}{unit_text}" if loc and (not isinstance(given, (dict, list)) or len(repr(given)) < 60) \
-        else ""
-    message = err["msg"]
-    if message.startswith("Value error, "):
-        message = message[len("Value error, "):]
-    return f"{where}{shown}: {message}{bounds}"
-
-
-def _model_at(model: type[BaseModel], loc: tuple[str, ...]):
-    current: Any = model
-    for part in loc:
-        if part.isdigit():   # an index into a list of models
-            continue
-        fields = getattr(current, "model_fields", None)
-        if fields is None or part not in fields:
-            return None
-        current = _model_type(fields[part].annotation)
-    return current if isinstance(current, type) and issubclass(current, BaseModel) else None
-
-
-def _model_type(annotation):
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for arg in getattr(annotation, "__args__", ()):
-        inner = _model_type(arg)   # Optional[list[Model]]: the model
-        if isinstance(inner, type) and issubclass(inner, BaseModel):
-            return inner
-    return annotation
-
-
-def _bounds(model: type[BaseModel], loc: tuple[str, ...]):
-    """((op, low), (op, high)) of a field's range, '>'/'>=' and '<'/'<='; None where unbounded."""
-    if not loc:
-        return None, None
-    parent = _model_at(model, loc[:-1]) if len(loc) > 1 else model
-    if parent is None or loc[-1] not in parent.model_fields:
-        return None, None
-    low = high = None
-    for item in parent.model_fields[loc[-1]].metadata:
-        if isinstance(item, annotated_types.Gt):
-            low = (">", item.gt)
-        elif isinstance(item, annotated_types.Ge):
-            low = (">=", item.ge)
-        elif isinstance(item, annotated_types.Lt):
-            high = ("<", item.lt)
-        elif isinstance(item, annotated_types.Le):
-            high = ("<=", item.le)
-    return low, high
-
-
-def _bounds_text(model: type[BaseModel], loc: tuple[str, ...]) -> str:
-    if not loc:
-        return ""
-    parent = _model_at(model, loc[:-1]) if len(loc) > 1 else model
-    if parent is None or loc[-1] not in parent.model_fields:
-        return ""
-    info = parent.model_fields[loc[-1]]
-    choices = getattr(info.annotation, "__args__", None)
-    if choices and all(isinstance(a, (str, int)) for a in choices):
-        return f" (allowed: {', '.join(repr(a) for a in choices)})"
-    low, high = _bounds(model, loc)
-    if low is None and high is None:
-        return ""
-    lo = f"{low[1]:g} {'<' if low[0] == '>' else '<='} " if low is not None else ""
-    hi = f" {high[0]} {high[1]:g}" if high is not None else ""
-    return f" (allowed: {lo}value{hi})"
