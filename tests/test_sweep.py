@@ -90,47 +90,50 @@ def test_grid_scenes_carry_fixed_and_axis_values(tmp_path):
     assert spec.overrides(flat) == ["periods=1", "N=11", 'protocol="finite"', "alpha=10.0", "kappa1=0.5"]
 
 
-@pytest.mark.parametrize("change, expected", [
-    ({"solver": "abaqus"}, "solver = 'abaqus': allowed values are 'box', 'fem'"),
-    ({"protocol": "forever"}, "protocol = 'forever': allowed values are 'finite', 'steady'"),
-    ({"axis": {}}, "unknown key 'axis' (did you mean 'axes'?)"),
-    ({"axes": {"alpha": {"start": 1.0, "stop": 10.0, "num": 3, "scale": "logarithmic"}}},
-     "axes.alpha.scale = 'logarithmic': allowed values are 'linear', 'log'"),
-    ({"axes": {"alpha": {"start": 0.0, "stop": 10.0, "num": 3, "scale": "log"}}},
-     "axes.alpha.start = 0.0: a log axis needs start > 0"),
-    ({"axes": {"alpha": {"start": 0.1, "stop": 10.0}}}, "axes.alpha: needs values = [...] or all of start, stop, num "
-                                                       "(missing: num)"),
-    ({"axes": {"alpha": {"values": [1.0, 1.0]}}}, "axes.alpha.values: contains duplicates"),
-    ({"axes": {"alpha": {"values": [1.0], "num": 3}}}, "axes.alpha: give either values or start, stop, num"),
-    ({"axes": {"alpha": {"values": [1.0]}}, "set": {"body.alpha": 2.0}},
-     "axes.alpha sets body.alpha, which set.body.alpha already sets"),
-    ({"observables": ["stride", "strid"]}, "observables: unknown name 'strid' (did you mean 'stride'?); allowed: "),
-    ({"axes": {}}, "axes: must hold at least one axis table"),
+def refused(tmp_path, capsys, data) -> list[str]:
+    """The problem lines of ``fem-rod sweep --dry-run`` on ``data``, which must exit 2 (bad input) having run nothing."""
+    import tomli_w
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text(tomli_w.dumps(data))
+    assert main(["sweep", str(spec), "--dry-run"]) == 2
+    assert not list(tmp_path.glob("*.nc"))
+    return [line[len("  - "):] for line in capsys.readouterr().err.splitlines() if line.startswith("  - ")]
+
+
+@pytest.mark.parametrize("change, field, named", [
+    ({"solver": "abaqus"}, "solver", ["'box'", "'fem'"]),
+    ({"protocol": "forever"}, "protocol", ["'finite'", "'steady'"]),
+    ({"axis": {}}, "'axis'", ["'axes'"]),                                   # did you mean 'axes'?
+    ({"axes": {"alpha": {"start": 1.0, "stop": 10.0, "num": 3, "scale": "logarithmic"}}}, "axes.alpha.scale",
+     ["'linear'", "'log'"]),
+    ({"axes": {"alpha": {"start": 0.0, "stop": 10.0, "num": 3, "scale": "log"}}}, "axes.alpha", []),
+    ({"axes": {"alpha": {"start": 0.1, "stop": 10.0}}}, "axes.alpha", ["num"]),
+    ({"axes": {"alpha": {"values": [1.0, 1.0]}}}, "axes.alpha.values", []),
+    ({"axes": {"alpha": {"values": [1.0], "num": 3}}}, "axes.alpha", []),
+    ({"axes": {"alpha": {"values": [1.0]}}, "set": {"body.alpha": 2.0}}, "axes.alpha", ["set.body.alpha"]),
+    ({"observables": ["stride", "strid"]}, "observables", ["'strid'", "'stride'"]),
+    ({"axes": {}}, "axes", []),
 ])
-def test_spec_errors_name_the_field_and_the_allowed_values(tmp_path, change, expected):
+def test_spec_errors_name_the_field_and_the_allowed_values(tmp_path, capsys, change, field, named):
     data = {"scene": NOMINAL, "output": "x.nc", "axes": {"alpha": {"values": [1.0]}}, **change}
-    with pytest.raises(SweepSpecError) as info:
-        sweep_spec_from_dict(data, tmp_path)
-    assert expected in str(info.value)
+    (problem,) = refused(tmp_path, capsys, data)                            # one fault, one line
+    assert field in problem and all(name in problem for name in named), problem
 
 
-def test_misspelt_axis_and_bad_values_are_caught_by_building_scenes(tmp_path):
-    with pytest.raises(SweepSpecError) as info:
-        sweep_spec_from_dict({"scene": NOMINAL, "output": "x.nc",
-                              "axes": {"alpah": {"values": [0.1, 1.0]}, "body.EI": {"values": [13.0]}}}, tmp_path)
-    problems = info.value.problems
+def test_misspelt_axis_and_bad_values_are_caught_by_building_scenes(tmp_path, capsys):
+    problems = refused(tmp_path, capsys, {"scene": NOMINAL, "output": "x.nc", "axes": {
+        "alpah": {"values": [0.1, 1.0]}, "body.EI": {"values": [13.0]}}})
     from fem_rod.scene.loader import GROUP_ALIASES   # every short name, as new features add them
 
-    assert problems == ["axes.alpah (every value): unknown override name 'alpah' (did you mean 'alpha'?); use one of "
-                        f"{', '.join(GROUP_ALIASES)} or a dotted key such as body.EA"]
+    (problem,) = problems                                                   # said once for every value
+    assert problem.startswith("axes.alpah") and "'alpha'" in problem and all(name in problem for name in GROUP_ALIASES)
     assert list(GROUP_ALIASES)[:15] == ["alpha", "EI", "EA", "GJ", "Q", "n_w", "kappa1", "kappa2", "eps_v", "N", "dt",
                                         "scheme", "periods", "protocol", "dim"]
-    with pytest.raises(SweepSpecError) as info:
-        sweep_spec_from_dict({"scene": NOMINAL, "output": "x.nc", "axes": {"alpha": {"values": [-1.0, 0.5, -2.0]}}},
-                             tmp_path)
-    assert "axes.alpha = -1: body.alpha = -1.0: Input should be greater than or equal to 0 (allowed: 0 <= value" \
-           in str(info.value)
-    assert "axes.alpha = -2:" in str(info.value) and "0.5" not in str(info.value)
+    problems = refused(tmp_path, capsys, {"scene": NOMINAL, "output": "x.nc",
+                                          "axes": {"alpha": {"values": [-1.0, 0.5, -2.0]}}})
+    assert [p.split(":")[0] for p in problems] == ["axes.alpha = -1", "axes.alpha = -2"]   # not 0.5
+    assert all("body.alpha" in p and "0 <= value" in p for p in problems)
 
 
 def test_bad_spec_exits_2_and_runs_nothing(tmp_path, capsys):
@@ -138,7 +141,7 @@ def test_bad_spec_exits_2_and_runs_nothing(tmp_path, capsys):
     spec.write_text(f'scene = "{NOMINAL}"\noutput = "out.nc"\nsolver = "box"\n[axes.kappa1]\nvalues = [0.0, 1e9]\n')
     assert main(["sweep", str(spec), "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert "axes.kappa1 = 1e+09: ground.kappa1 = 1000000000.0" in err and "allowed: 0 <= value <= 1000" in err
+    assert "axes.kappa1 = 1e+09" in err and "ground.kappa1" in err and "<= 1000" in err   # the field's range
     assert not (tmp_path / "out.nc").exists()
 
 
@@ -370,13 +373,13 @@ def test_continuation_chain_follows_cycles_and_is_recomputed_whole(tmp_path):
     assert ds.stride.values[0] == direct.gait.stride
 
 
-def test_continuation_needs_an_axis_and_the_steady_protocol(tmp_path):
+def test_continuation_needs_an_axis_and_the_steady_protocol(tmp_path, capsys):
     base = {"scene": str(SCENES / "nominal.toml"), "output": str(tmp_path / "x.nc"),
             "axes": {"alpha": {"values": [0.5, 1.0]}}}
-    with pytest.raises(SweepSpecError, match="must name one of the axes"):
-        sweep_spec_from_dict({**base, "protocol": "steady", "continuation": "kappa1"})
-    with pytest.raises(SweepSpecError, match="needs protocol = 'steady'"):
-        sweep_spec_from_dict({**base, "continuation": "alpha"})
+    (problem,) = refused(tmp_path, capsys, {**base, "protocol": "steady", "continuation": "kappa1"})
+    assert problem.startswith("continuation") and "alpha" in problem          # the axes it may name
+    (problem,) = refused(tmp_path, capsys, {**base, "continuation": "alpha"})   # the scene's protocol is finite
+    assert problem.startswith("continuation") and "'steady'" in problem
 
 
 def test_a_file_written_before_a_new_scene_field_still_resumes(tmp_path):

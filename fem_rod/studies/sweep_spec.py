@@ -25,11 +25,12 @@ A spec is a TOML file; paths in it are relative to the file::
 
 Axis names are override names (:data:`fem_rod.scene.GROUP_ALIASES` or dotted
 keys such as ``"numerics.N"``, quoted in the table header). Validation runs in
-two passes before anything is simulated, and reports every problem it finds as
-a :class:`SweepSpecError` (a :class:`~fem_rod.scene.SceneError`) naming the field
-and what is allowed: first the spec's own structure (an axis whose values repeat,
-``values = [1, 1]`` or ``start = stop`` with ``num > 1``, is refused: it would compute
-one point several times), then the scenes. The scene with the fixed overrides is
+two passes before anything is simulated, and reports the problems it finds as
+a :class:`SweepSpecError` (a :class:`~fem_rod.scene.SceneError`), one line per
+fault naming the field and what is allowed: first the spec's own structure, the
+pydantic model :class:`SweepSpecModel` (an axis whose values repeat, ``values =
+[1, 1]`` or ``start = stop`` with ``num > 1``, is refused: it would compute one
+point several times), then the scenes. The scene with the fixed overrides is
 built, then one scene per axis value (so a misspelt axis name or an out-of-range
 value is blamed on its axis), then grid points.
 
@@ -47,31 +48,30 @@ million-point spec so answers in seconds in bounded memory.
 """
 from __future__ import annotations
 
-import difflib
 import math
 import os
 import tomllib
 import typing
-from dataclasses import dataclass
-from pathlib import Path
 from collections.abc import Sequence
-from typing import Any, Mapping, Optional
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Annotated, Any, Literal, Mapping, Optional, Union
 
 import numpy as np
 import tomli_w
+from pydantic import AfterValidator, Field, PlainValidator, model_validator
 
 from fem_rod.scene import GROUP_ALIASES, SceneError, load_scene
-from fem_rod.scene.model import Run, Scene
+from fem_rod.scene.errors import is_number
+from fem_rod.scene.model import Run, Scene, StrictModel
+from fem_rod.scene.schema_errors import one_of, validated
 from fem_rod.solvers import SOLVERS
 from fem_rod.studies.point import OBSERVABLES, OUTPUT_OBSERVABLES
 
 PROTOCOLS = typing.get_args(Run.model_fields["protocol"].annotation)
 PROTOCOL_TARGET = ("run", "protocol")
 PROTOCOL_NAMES = ("protocol", "run.protocol")   # the names an axis may give run.protocol
-SCALES = ("linear", "log")
-TOP_LEVEL_KEYS = ("scene", "output", "solver", "protocol", "observables", "description", "set", "axes",
-                  "continuation")
-AXIS_KEYS = ("values", "start", "stop", "num", "scale")
 ALWAYS_KEPT = ("status", "message")   # every sweep file has these; naming them is allowed, not needed
 MAX_POINTS = 1_000_000
 SHOWN_POINT_ERRORS = 5
@@ -81,6 +81,119 @@ CHECK_EVERY_POINT = 2000   # grids larger than this have their corners and this 
 
 class SweepSpecError(SceneError):
     """An invalid sweep spec; ``problems`` holds one readable line per fault."""
+
+
+def _finite_number(value: Any) -> Any:
+    if not is_number(value) or not math.isfinite(value):
+        raise ValueError("must be a finite number")
+    return value
+
+
+def _not_a_table(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        raise ValueError('must be a value, not a table (use a dotted key such as "body.EA" = 1e8)')
+    return value
+
+
+def _one_kind(values: list) -> list:
+    kinds = {"number" if is_number(v) else type(v) for v in values}   # a bool is not a number
+    if len(kinds) > 1 or not kinds <= {"number", bool, str}:
+        raise ValueError("must all be numbers, all strings or all booleans")
+    if kinds == {"number"} and not all(math.isfinite(v) for v in values):
+        raise ValueError("must be finite numbers")
+    return values
+
+
+def _once_each(values: list) -> list:
+    if len(set(values)) != len(values):
+        raise ValueError("contains duplicates; give each once")
+    return values
+
+
+# A finite int or float kept as given (an axis from 11 to 51 stays integer, for N); a bool is no number.
+Number = Annotated[Union[int, float], PlainValidator(_finite_number)]
+Scale = Literal["linear", "log"]
+Solver = Literal[tuple(SOLVERS)]
+Protocol = Literal[PROTOCOLS]
+Observable = Annotated[str, AfterValidator(one_of(OBSERVABLES + ALWAYS_KEPT, "an observable"))]
+Override = Annotated[Any, AfterValidator(_not_a_table)]
+GridValues = Annotated[list[Any], Field(min_length=1), AfterValidator(_one_kind), AfterValidator(_once_each)]
+
+
+class AxisTable(StrictModel):
+    """One ``[axes.NAME]`` table: ``values = [...]``, or ``start``, ``stop``, ``num`` spaced by ``scale``."""
+
+    values: Optional[GridValues] = None
+    start: Optional[Number] = None
+    stop: Optional[Number] = None
+    num: Optional[int] = Field(None, ge=1, le=MAX_POINTS)
+    scale: Optional[Scale] = None
+
+    @model_validator(mode="after")
+    def _values_or_range(self) -> "AxisTable":
+        ranged = {"start": self.start, "stop": self.stop, "num": self.num}
+        if self.values is not None and any(v is not None for v in ranged.values()):
+            raise ValueError("give either values or start, stop, num, not both")
+        missing = [key for key, value in ranged.items() if value is None]
+        if self.values is None and missing:
+            raise ValueError(f"needs values = [...] or all of start, stop, num (missing: {', '.join(missing)})")
+        ends = self.values if self.values is not None else (self.start, self.stop)
+        if self.scale == "log" and not all(is_number(v) and v > 0 for v in ends):
+            raise ValueError("a log axis needs positive numbers")
+        repeated = len(self.grid) - len(set(self.grid))
+        if repeated:
+            raise ValueError(f"start, stop and num give repeated values ({repeated} of {self.num}), so the same "
+                             "point would be computed more than once; each grid value must be unique (start = stop "
+                             "needs num = 1)")
+        return self
+
+    @cached_property
+    def grid(self) -> tuple:
+        """The values of the axis: the list (all floats if any is), or start to stop spaced by scale."""
+        if self.values is not None:
+            if any(isinstance(v, float) for v in self.values):
+                return tuple(float(v) for v in self.values)   # [0, 0.5, 1] is a float axis
+            return tuple(self.values)
+        spacing = np.geomspace if self.scale == "log" else np.linspace
+        values = [float(v) for v in spacing(self.start, self.stop, self.num)]
+        if isinstance(self.start, int) and isinstance(self.stop, int) and all(v.is_integer() for v in values):
+            return tuple(int(v) for v in values)   # e.g. N from 11 to 51 in 5 steps
+        return tuple(values)
+
+
+class SweepSpecModel(StrictModel):
+    """A sweep spec as written (the module docstring), field by field; :func:`_agreement_problems`
+    checks what the fields say together."""
+
+    scene: str = Field(min_length=1)
+    output: str = Field(min_length=1)
+    solver: Solver = "box"
+    protocol: Optional[Protocol] = None
+    continuation: Optional[str] = None
+    observables: Optional[Annotated[list[Observable], AfterValidator(_once_each)]] = None
+    description: str = ""
+    set: dict[str, Override] = {}
+    axes: dict[str, AxisTable] = Field(min_length=1)
+
+
+def _agreement_problems(spec: SweepSpecModel) -> list[str]:
+    """Two names for one scene value, a continuation or an observable that is not (or is) an axis, the size."""
+    problems = []
+    owners: dict[tuple[str, ...], str] = {}
+    named = [(f"set.{name}", name) for name in spec.set] + [(f"axes.{name}", name) for name in spec.axes]
+    for where, name in named + ([("protocol", "protocol")] if spec.protocol is not None else []):
+        target = GROUP_ALIASES.get(name, tuple(name.split(".")))
+        if target in owners:   # alpha and body.alpha would silently fight
+            problems.append(f"{where} sets {'.'.join(target)}, which {owners[target]} already sets; give it once")
+        owners.setdefault(target, where)
+    if spec.continuation is not None and spec.continuation not in spec.axes:
+        problems.append(f"continuation = {spec.continuation!r}: must name one of the axes ({', '.join(spec.axes)})")
+    problems += [f"observables: {name!r} is also an axis; its values are the axis coordinate"
+                 for name in spec.observables or () if name in spec.axes]
+    size = math.prod(len(table.grid) for table in spec.axes.values())
+    if size > MAX_POINTS:
+        problems.append(f"axes: the grid has {size} points; at most {MAX_POINTS} are allowed")
+    return problems
 
 
 @dataclass(frozen=True)
@@ -202,46 +315,53 @@ class SweepSpec:
 
 def load_sweep_spec(path: str | Path) -> SweepSpec:
     """Read and validate a sweep spec file (see the module docstring for the format)."""
+    path = Path(path)
+    data = read_spec(path, "sweep spec", SweepSpecError)
+    return sweep_spec_from_dict(data, path.parent, name=path.stem, source=str(path))
+
+
+def read_spec(path: Path, what: str, error: type[SceneError]) -> dict:
+    """The TOML table of a spec file; ``error`` naming the path and the fault (unreadable, not UTF-8, not TOML)."""
     from fem_rod.io.files import InputFileError, read_text
 
-    path = Path(path)
     try:
-        data = tomllib.loads(read_text(path, "sweep spec"))
+        return tomllib.loads(read_text(path, what))
     except InputFileError as exc:
-        raise SweepSpecError([exc.reason], str(path)) from None
+        raise error([exc.reason], str(path)) from None
     except tomllib.TOMLDecodeError as exc:
-        raise SweepSpecError([f"not valid TOML: {exc}"], str(path)) from None
-    return sweep_spec_from_dict(data, path.parent, name=path.stem, source=str(path))
+        raise error([f"not valid TOML: {exc}"], str(path)) from None
 
 
 def sweep_spec_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".", name: str = "sweep",
                          source: str = "sweep spec") -> SweepSpec:
     """Validate a spec given as a dict; relative paths are taken from ``base_dir``."""
     base_dir = Path(base_dir)
-    problems = _structure_problems(data)
+    spec = validated(SweepSpecModel, data, source, SweepSpecError)
+    problems = _agreement_problems(spec)
     if problems:
         raise SweepSpecError(problems, source)
-    axes = tuple(_axis(axis_name, table) for axis_name, table in data["axes"].items())
-    fixed = dict(data.get("set", {}))
-    if "protocol" in data:
-        fixed["protocol"] = data["protocol"]
-    scene_path = Path(os.path.normpath(base_dir / data["scene"]))
+    axes = tuple(Axis(axis_name, table.grid, table.scale or ("linear" if table.values is None else "list"))
+                 for axis_name, table in spec.axes.items())
+    fixed = dict(spec.set)
+    if spec.protocol is not None:
+        fixed["protocol"] = spec.protocol
+    scene_path = Path(os.path.normpath(base_dir / spec.scene))
     base_scene, scenes, checked = _build_scenes(scene_path, fixed, axes, source)
     protocol_axes = [a for a in axes if PROTOCOL_TARGET == GROUP_ALIASES.get(a.name, tuple(a.name.split(".")))]
     protocol = "varies (axis)" if protocol_axes else base_scene.run.protocol
-    observables = tuple(data.get("observables", [o for o in OUTPUT_OBSERVABLES if o not in {a.name for a in axes}]))
-    continuation = data.get("continuation")
+    observables = spec.observables
+    if observables is None:
+        observables = [o for o in OUTPUT_OBSERVABLES if o not in spec.axes]
     protocols = set(protocol_axes[0].values) if protocol_axes else {base_scene.run.protocol}
-    if continuation is not None and "steady" not in protocols:
-        raise SweepSpecError([f"continuation = {continuation!r}: needs protocol = 'steady' (it follows limit "
+    if spec.continuation is not None and "steady" not in protocols:
+        raise SweepSpecError([f"continuation = {spec.continuation!r}: needs protocol = 'steady' (it follows limit "
                               "cycles from one point to the next; with a protocol axis, the steady points)"],
                              source)
     return SweepSpec(
-        name=name, description=data.get("description", ""), source=source, scene_path=scene_path,
-        solver=data.get("solver", "box"), protocol=protocol, fixed=fixed, axes=axes,
-        observables=tuple(o for o in observables if o not in ALWAYS_KEPT),
-        output=Path(os.path.normpath(base_dir / data["output"])), base_scene=base_scene, scenes=scenes,
-        continuation=continuation, checked=checked)
+        name=name, description=spec.description, source=source, scene_path=scene_path, solver=spec.solver,
+        protocol=protocol, fixed=fixed, axes=axes, observables=tuple(o for o in observables if o not in ALWAYS_KEPT),
+        output=Path(os.path.normpath(base_dir / spec.output)), base_scene=base_scene, scenes=scenes,
+        continuation=spec.continuation, checked=checked)
 
 
 def override_text(name: str, value: Any) -> str:
@@ -250,162 +370,9 @@ def override_text(name: str, value: Any) -> str:
 
 
 def axis_values(table: Mapping[str, Any]) -> tuple:
-    """The values of an axis table: its ``values`` list, or ``start``/``stop``/``num`` spaced by ``scale``."""
-    if "values" in table:
-        values = list(table["values"])
-        if any(isinstance(v, float) for v in values):
-            values = [float(v) for v in values]   # [0, 0.5, 1] is a float axis
-        return tuple(values)
-    start, stop, num = table["start"], table["stop"], table["num"]
-    spacing = np.geomspace if table.get("scale", "linear") == "log" else np.linspace
-    values = [float(v) for v in spacing(start, stop, num)]
-    if isinstance(start, int) and isinstance(stop, int) and all(v.is_integer() for v in values):
-        return tuple(int(v) for v in values)   # e.g. N from 11 to 51 in 5 steps
-    return tuple(values)
-
-
-# --- pass 1: the spec's own structure -------------------------------------------------------------
-
-def _structure_problems(data: Mapping[str, Any]) -> list[str]:
-    problems: list[str] = []
-    for key in data:
-        if key not in TOP_LEVEL_KEYS:
-            problems.append(f"unknown key {key!r}{_suggest(key, TOP_LEVEL_KEYS)}; allowed keys: "
-                            f"{', '.join(TOP_LEVEL_KEYS)}")
-    for key in ("scene", "output"):
-        if key not in data:
-            problems.append(f"{key}: required value is missing (a path relative to the spec file)")
-        elif not isinstance(data[key], str) or not data[key]:
-            problems.append(f"{key} = {data[key]!r}: must be a path (a non-empty string)")
-    problems += _choice_problem(data, "solver", SOLVERS)
-    problems += _choice_problem(data, "protocol", PROTOCOLS)
-    axis_names = list(data.get("axes", {})) if isinstance(data.get("axes", {}), Mapping) else []
-    if "continuation" in data and data["continuation"] not in axis_names:
-        problems.append(f"continuation = {data['continuation']!r}: must name one of the axes "
-                        f"({', '.join(axis_names) or 'none given'})")
-    if not isinstance(data.get("description", ""), str):
-        problems.append(f"description = {data['description']!r}: must be a string")
-    fixed = data.get("set", {})
-    if not isinstance(fixed, Mapping):
-        problems.append(f"set = {fixed!r}: must be a table of override names and values ([set])")
-        fixed = {}
-    for name, value in fixed.items():
-        if isinstance(value, Mapping):
-            problems.append(f"set.{name}: must be a value, not a table (use a dotted key such as "
-                            f"\"body.EA\" = 1e8)")
-    axes = data.get("axes")
-    if axes is None:
-        problems.append("axes: required; give at least one axis table, e.g. [axes.alpha] with values = [...] "
-                        "or start, stop, num (and scale)")
-        axes = {}
-    elif not isinstance(axes, Mapping) or not axes:
-        problems.append("axes: must hold at least one axis table, e.g. [axes.alpha]")
-        axes = {}
-    for axis_name, table in axes.items():
-        problems += _axis_problems(axis_name, table)
-    problems += _collision_problems(data, fixed, axes)
-    problems += _observable_problems(data.get("observables"), axes)
-    if not problems:
-        size = math.prod(len(axis_values(table)) for table in axes.values())
-        if size > MAX_POINTS:
-            problems.append(f"axes: the grid has {size} points; at most {MAX_POINTS} are allowed")
-    return problems
-
-
-def _choice_problem(data: Mapping[str, Any], key: str, allowed: tuple[str, ...]) -> list[str]:
-    if key in data and data[key] not in allowed:
-        return [f"{key} = {data[key]!r}: allowed values are {', '.join(repr(a) for a in allowed)}"]
-    return []
-
-
-def _axis_problems(name: str, table: Any) -> list[str]:
-    where = f"axes.{name}"
-    if not isinstance(table, Mapping):
-        return [f"{where} = {table!r}: must be a table with values = [...] or start, stop, num (and scale)"]
-    problems = [f"unknown key {key!r} in [{where}]{_suggest(key, AXIS_KEYS)}; allowed keys: {', '.join(AXIS_KEYS)}"
-                for key in table if key not in AXIS_KEYS]
-    scale = table.get("scale", "linear")
-    if scale not in SCALES:
-        problems.append(f"{where}.scale = {scale!r}: allowed values are {', '.join(repr(s) for s in SCALES)}")
-    ranged = [key for key in ("start", "stop", "num") if key in table]
-    if "values" in table:
-        if ranged:
-            problems.append(f"{where}: give either values or start, stop, num, not both")
-        return problems + _values_problems(where, table["values"], scale)
-    if len(ranged) < 3:
-        missing = ", ".join(key for key in ("start", "stop", "num") if key not in table)
-        return problems + [f"{where}: needs values = [...] or all of start, stop, num (missing: {missing})"]
-    for key in ("start", "stop"):
-        value = table[key]
-        if not _is_number(value) or not math.isfinite(value):
-            problems.append(f"{where}.{key} = {value!r}: must be a finite number")
-        elif scale == "log" and value <= 0:
-            problems.append(f"{where}.{key} = {value!r}: a log axis needs start > 0 and stop > 0")
-    num = table["num"]
-    if not isinstance(num, int) or isinstance(num, bool) or not 1 <= num <= MAX_POINTS:
-        problems.append(f"{where}.num = {num!r}: must be an integer (allowed: 1 <= num <= {MAX_POINTS})")
-    elif not problems:
-        values = axis_values(table)
-        if len(set(values)) != len(values):
-            problems.append(f"{where}: start = {table['start']!r}, stop = {table['stop']!r} and num = {num} give "
-                            f"repeated values ({len(values) - len(set(values))} of {num}), so the same point would "
-                            f"be computed more than once; each grid value must be unique (start = stop needs num = 1)")
-    return problems
-
-
-def _values_problems(where: str, values: Any, scale: str) -> list[str]:
-    if not isinstance(values, list) or not values:
-        return [f"{where}.values = {values!r}: must be a non-empty list"]
-    kinds = {_kind(v) for v in values}
-    if None in kinds or len(kinds) > 1:
-        return [f"{where}.values: must all be numbers, all strings or all booleans (got {values!r})"]
-    problems = []
-    if kinds == {"number"}:
-        if not all(math.isfinite(v) for v in values):
-            problems.append(f"{where}.values: must be finite numbers (got {values!r})")
-        elif scale == "log" and min(values) <= 0:
-            problems.append(f"{where}.values: a log axis needs positive values (got {values!r})")
-    elif scale == "log":
-        problems.append(f"{where}.scale = 'log': only numeric axes can be log-scaled")
-    if len(set(values)) != len(values):
-        problems.append(f"{where}.values: contains duplicates ({values!r}); each grid value must be unique")
-    return problems
-
-
-def _collision_problems(data: Mapping[str, Any], fixed: Mapping[str, Any], axes: Mapping[str, Any]) -> list[str]:
-    """Two names that set the same scene value (``alpha`` and ``body.alpha``) would silently fight."""
-    problems = []
-    owners: dict[tuple[str, ...], str] = {}
-    named = [(f"set.{n}", n) for n in fixed] + [(f"axes.{n}", n) for n in axes]
-    if "protocol" in data:
-        named.append(("protocol", "protocol"))
-    for where, name in named:
-        target = GROUP_ALIASES.get(name, tuple(name.split(".")))
-        if target in owners:
-            problems.append(f"{where} sets {'.'.join(target)}, which {owners[target]} already sets; give it once")
-        else:
-            owners[target] = where
-    return problems
-
-
-def _observable_problems(observables: Any, axes: Mapping[str, Any]) -> list[str]:
-    if observables is None:
-        return []
-    allowed = OBSERVABLES + ALWAYS_KEPT
-    if not isinstance(observables, list) or not all(isinstance(o, str) for o in observables):
-        return [f"observables = {observables!r}: must be a list of names; allowed: {', '.join(allowed)}"]
-    problems = [f"observables: unknown name {o!r}{_suggest(o, allowed)}; allowed: {', '.join(allowed)}"
-                for o in observables if o not in allowed]
-    problems += [f"observables: {o!r} is also an axis; its values are the axis coordinate" for o in observables
-                 if o in axes]
-    if len(set(observables)) != len(observables):
-        problems.append(f"observables: contains duplicates ({observables!r})")
-    return problems
-
-
-def _axis(name: str, table: Mapping[str, Any]) -> Axis:
-    scale = table.get("scale", "linear" if "start" in table else "list")
-    return Axis(name, axis_values(table), scale)
+    """The values of an axis table (a dict as in the spec): its ``values`` list, or ``start``/``stop``/``num``
+    spaced by ``scale``."""
+    return AxisTable.model_construct(**table).grid
 
 
 # --- pass 2: the scenes ---------------------------------------------------------------------------
@@ -476,22 +443,6 @@ def _spread(count: int, most: int) -> list[int]:
     return sorted(set(np.linspace(0, count - 1, most + 2).round().astype(int).tolist()))
 
 
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def _kind(value: Any) -> str | None:
-    if isinstance(value, bool):
-        return "bool"
-    if _is_number(value):
-        return "number"
-    return "string" if isinstance(value, str) else None
-
 
 def _short(value: Any) -> str:
     return f"{value:.6g}" if isinstance(value, float) else str(value)
-
-
-def _suggest(name: str, options) -> str:
-    close = difflib.get_close_matches(name, list(options), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
