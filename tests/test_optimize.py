@@ -52,29 +52,33 @@ def _trace(path):
     return [(e["kind"], e["parameters"], e["status"], e["objective"], e["penalised"]) for e in data["evaluations"]]
 
 
-@pytest.mark.parametrize("changes, message", [
-    ({"parameters": {"kappa3": {"lower": 0.0, "upper": 1.0}}}, "'kappa3' is not a value of the scene"),
-    ({"parameters": {"Q": {"lower": 100.0, "upper": 10.0}}}, "lower = 100.0 must be below upper = 10.0"),
-    ({"parameters": {"Q": {"lower": float("nan"), "upper": 10.0}}}, "parameters.Q.lower = nan: required, a finite"),
-    ({"objective": {"observable": "colour", "sense": "maximize"}}, "objective.observable = 'colour': not an "
-                                                                    "observable"),
-    ({"method": "l-bfgs-b", "protocol": "steady", "parameters": {"scheme": {"lower": 0.0, "upper": 1.0}}},
-     "parameters.scheme: parameter 'scheme': not a continuous parameter"),
-    ({"method": "l-bfgs-b", "protocol": "finite"}, "needs protocol = 'steady'"),
-    ({"method": "l-bfgs-b", "protocol": "steady", "objective": {"observable": "amplitude_to_wavelength"},
-      "constraints": {"periodicity_residual": {"max": 1.0}}}, "'periodicity_residual': l-bfgs-b needs its derivative"),
-    ({"parameters": {"kappa2": {"lower": -1.0, "upper": 10.0}}}, "parameters.kappa2.lower = -1.0"),  # κ2 > 0
-    ({"parameters": {"Q": {"lower": -1.0, "upper": 10.0, "scale": "log"}}}, "a log scale needs lower > 0"),
-    ({"budget": 0}, "budget = 0"),
-    ({"metod": "cma"}, "unknown key 'metod' in the spec (did you mean 'method'?)"),
-    ({"constraints": {"max_curvature": {"below": 2.0}}}, "must be a table with max and/or min"),
-])
-def test_bad_specs_exit_2_before_anything_runs(tmp_path, changes, message):
-    spec = _write(tmp_path, _spec(tmp_path, **changes))
-    done = fem_rod_in_this_process("optimize", spec)
+def _refused(done) -> list[str]:
+    """The problem lines of a spec refused before anything ran: exit 2, no traceback, no history."""
     assert done.returncode == 2, done.stderr
-    assert message in done.stderr
     assert "Traceback" not in done.stderr
+    return [line[len("  - "):] for line in done.stderr.splitlines() if line.startswith("  - ")]
+
+
+@pytest.mark.parametrize("changes, field, named", [
+    ({"parameters": {"kappa3": {"lower": 0.0, "upper": 1.0}}}, "parameters.kappa3", []),
+    ({"parameters": {"Q": {"lower": 100.0, "upper": 10.0}}}, "parameters.Q", []),
+    ({"parameters": {"Q": {"lower": float("nan"), "upper": 10.0}}}, "parameters.Q.lower", []),
+    ({"objective": {"observable": "colour", "sense": "maximize"}}, "objective.observable", ["'colour'", "stride"]),
+    ({"method": "l-bfgs-b", "protocol": "steady", "parameters": {"scheme": {"lower": 0.0, "upper": 1.0}}},
+     "parameters.scheme", ["l-bfgs-b"]),
+    ({"method": "l-bfgs-b", "protocol": "finite"}, "method", ["'steady'"]),
+    ({"method": "l-bfgs-b", "protocol": "steady", "objective": {"observable": "amplitude_to_wavelength"},
+      "constraints": {"periodicity_residual": {"max": 1.0}}}, "constraints.periodicity_residual", ["l-bfgs-b"]),
+    ({"parameters": {"kappa2": {"lower": -1.0, "upper": 10.0}}}, "parameters.kappa2.lower", ["ground.kappa2"]),  # κ2 > 0
+    ({"parameters": {"Q": {"lower": -1.0, "upper": 10.0, "scale": "log"}}}, "parameters.Q", []),
+    ({"budget": 0}, "budget", ["100000"]),                                  # the allowed range
+    ({"metod": "cma"}, "'metod'", ["'method'"]),                            # did you mean 'method'?
+    ({"constraints": {"max_curvature": {"below": 2.0}}}, "constraints.max_curvature", ["max", "min"]),
+])
+def test_bad_specs_exit_2_before_anything_runs(tmp_path, changes, field, named):
+    spec = _write(tmp_path, _spec(tmp_path, **changes))
+    (problem,) = _refused(fem_rod_in_this_process("optimize", spec))        # one fault, one line
+    assert field in problem and all(name in problem for name in named), problem
     assert not (tmp_path / "history.json").exists()
 
 
@@ -84,7 +88,7 @@ def test_a_history_of_another_optimisation_is_refused(tmp_path):
     spec = _write(tmp_path, _spec(tmp_path, budget=2, objective={"observable": "stride", "sense": "minimize"}))
     done = _cli("optimize", spec)
     assert done.returncode == 2
-    assert "was written by a different optimisation (it differs in objective, sense)" in done.stderr
+    assert "objective, sense" in done.stderr                                # the fields that differ
 
 
 def test_history_resume_without_recomputing_and_outputs(tmp_path):
@@ -238,22 +242,20 @@ def _pegs(tmp_path, **changes):
                               "objective": {"observable": "speed", "sense": "maximize"}, **changes})
 
 
-@pytest.mark.parametrize("changes, message", [
-    ({"method": "l-bfgs-b"}, "method = 'l-bfgs-b': the scene has an [environment] table, and the limit-cycle "
-                             "sensitivities that give l-bfgs-b its gradients do not linearise the environment"),
-    ({"protocol": "steady"}, "protocol = 'steady': environment.obstacles depends on where the body is"),
+@pytest.mark.parametrize("changes, field, named", [
+    ({"method": "l-bfgs-b"}, "method", ["[environment]", "cma"]),           # and a derivative-free method
+    ({"protocol": "steady"}, "protocol", ["environment.obstacles", "'finite'"]),
 ])
-def test_environment_scenes_refuse_gradients_and_the_steady_protocol(tmp_path, changes, message):
-    done = fem_rod_in_this_process("optimize", _write(tmp_path, _pegs(tmp_path, **changes)))
-    assert done.returncode == 2, done.stderr
-    assert message in done.stderr and "Traceback" not in done.stderr
+def test_environment_scenes_refuse_gradients_and_the_steady_protocol(tmp_path, changes, field, named):
+    problems = _refused(fem_rod_in_this_process("optimize", _write(tmp_path, _pegs(tmp_path, **changes))))
+    assert any(p.startswith(field) and all(name in p for name in named) for p in problems), problems
     assert not (tmp_path / "history.json").exists()
 
 
 def test_the_steady_protocol_refuses_surroundings_that_depend_on_position(tmp_path):
     done = fem_rod_in_this_process("run", PEGS, "--protocol", "steady", "--set", "N=11")
     assert done.returncode == 2 and "Traceback" not in done.stderr
-    assert "run.protocol = 'steady': environment.obstacles depends on where the body is" in done.stderr
+    assert "run.protocol" in done.stderr and "environment.obstacles" in done.stderr
     from fem_rod.scene import load_scene
     from fem_rod.studies.steady import steady_environment_problems
 

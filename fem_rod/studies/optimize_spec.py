@@ -1,7 +1,8 @@
 """The optimisation spec of ``fem-rod optimize`` (issue 14 §1, docs/optimisation.md).
 
-A TOML file, paths relative to it, validated before anything runs (every problem reported at
-once, naming the field and what is allowed, as the sweep spec does)::
+A TOML file, paths relative to it, validated before anything runs (one line per fault, naming
+the field and what is allowed, as the sweep spec does: first its structure, the pydantic model
+:class:`OptimizeSpecModel`, then the scenes at the parameters' bounds)::
 
     scene = "../scenes/nominal.toml"      # required
     output = "../../out/optimize/x.json"   # required: the history file (JSON, written atomically)
@@ -41,32 +42,24 @@ or FEM solver), and an objective and constraints that :mod:`fem_rod.studies.sens
 """
 from __future__ import annotations
 
-import difflib
 import math
-import tomllib
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Optional
+from typing import Annotated, Any, Literal, Mapping, Optional
+
+from pydantic import AfterValidator, Field, model_validator
 
 from fem_rod.observables.gait import GaitMetrics
 from fem_rod.scene import SceneError, load_scene
-from fem_rod.scene.model import Scene
-from fem_rod.solvers import SOLVERS
+from fem_rod.scene.model import Scene, StrictModel
+from fem_rod.scene.schema_errors import one_of, validated
 from fem_rod.studies.parameters import override_texts, resolve_parameter
 from fem_rod.studies.sensitivity import OBSERVABLES as DIFFERENTIABLE
-from fem_rod.studies.sweep_spec import override_text
+from fem_rod.studies.sweep_spec import Number, Protocol, Scale, Solver, override_text, read_spec
 
 METHODS = ("cma", "nelder-mead", "powell", "l-bfgs-b")
 GRADIENT_METHODS = ("l-bfgs-b",)
-PROTOCOLS = ("steady", "finite")
-SENSES = ("maximize", "minimize")
-SCALES = ("linear", "log")
-TOP_LEVEL_KEYS = ("scene", "output", "solver", "protocol", "method", "budget", "seed", "description", "objective",
-                  "set", "parameters", "constraints", "options")
-PARAMETER_KEYS = ("lower", "upper", "scale", "start")
-CONSTRAINT_KEYS = ("max", "min")
-OPTION_KEYS = ("sigma0", "popsize", "penalty", "landscape")
 
 
 def gait_observables() -> tuple[str, ...]:
@@ -84,6 +77,86 @@ MAX_LANDSCAPE = 41
 
 class OptimizeSpecError(SceneError):
     """An invalid optimisation spec; ``problems`` holds one readable line per fault."""
+
+
+Objective = Annotated[str, AfterValidator(one_of(OBJECTIVES, "an observable"))]
+
+
+class ObjectiveTable(StrictModel):
+    observable: Objective
+    sense: Literal["maximize", "minimize"] = "maximize"
+
+
+class ParameterTable(StrictModel):
+    """One ``[parameters.NAME]`` table: the bounds, the scale of the unit box and the start."""
+
+    lower: Number
+    upper: Number
+    scale: Scale = "linear"
+    start: Optional[Number] = None
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "ParameterTable":
+        if not self.lower < self.upper:
+            raise ValueError(f"lower = {self.lower!r} must be below upper = {self.upper!r}")
+        if self.scale == "log" and self.lower <= 0:
+            raise ValueError(f"a log scale needs lower > 0 (got {self.lower!r})")
+        return self
+
+
+class ConstraintTable(StrictModel):
+    max: Optional[Number] = None
+    min: Optional[Number] = None
+
+    @model_validator(mode="after")
+    def _bounded(self) -> "ConstraintTable":
+        if self.max is None and self.min is None:
+            raise ValueError("must give max and/or min")
+        return self
+
+
+class OptionsTable(StrictModel):
+    sigma0: float = Field(0.25, gt=0, le=1)           # CMA-ES: the initial step in the unit box
+    popsize: Optional[int] = Field(None, ge=2, le=1000)
+    penalty: float = Field(1e3, ge=0, allow_inf_nan=True)   # inf has always been accepted (nan is not: ge)
+    landscape: int = Field(0, ge=0, le=MAX_LANDSCAPE)
+
+
+class OptimizeSpecModel(StrictModel):
+    """An optimisation spec as written (the module docstring), field by field; :func:`_agreement_problems`
+    checks what the fields say together."""
+
+    scene: str
+    output: str
+    solver: Solver = "box"
+    protocol: Protocol = "steady"
+    method: Literal[METHODS] = "cma"
+    budget: int = Field(100, ge=1, le=MAX_BUDGET)
+    seed: int = Field(1, ge=1, lt=2 ** 31)
+    description: str = ""
+    objective: ObjectiveTable
+    set: dict[str, Any] = {}
+    parameters: dict[str, ParameterTable] = Field(min_length=1)
+    constraints: dict[Objective, ConstraintTable] = {}
+    options: OptionsTable = OptionsTable()
+
+
+def _agreement_problems(spec: OptimizeSpecModel) -> list[str]:
+    """A parameter also fixed, what a gradient method needs, and the landscape's two parameters."""
+    problems = [f"parameters.{name}: also fixed in [set]; give it in one place" for name in spec.parameters
+                if name in spec.set]
+    if spec.method in GRADIENT_METHODS:
+        if spec.protocol != "steady":
+            problems.append(f"method = {spec.method!r}: gradients are those of the limit cycle; needs protocol = "
+                            "'steady'")
+        named = [("objective.observable", spec.objective.observable)]
+        named += [(f"constraints.{name}", name) for name in spec.constraints]
+        problems += [f"{where} = {name!r}: {spec.method} needs its derivative; differentiable observables: "
+                     f"{', '.join(DIFFERENTIABLE)}" for where, name in named if name not in DIFFERENTIABLE]
+    if spec.options.landscape and len(spec.parameters) != 2:
+        problems.append(f"options.landscape = {spec.options.landscape}: a landscape needs exactly two parameters "
+                        f"(the spec has {len(spec.parameters)})")
+    return problems
 
 
 @dataclass(frozen=True)
@@ -196,86 +269,62 @@ def scene_texts(fixed: Mapping[str, Any], protocol: str, values: Mapping[str, fl
 
 def load_optimize_spec(path: str | Path) -> OptimizeSpec:
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise OptimizeSpecError([f"cannot read the spec: {exc.strerror or exc}"], str(path)) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise OptimizeSpecError([f"not valid TOML: {exc}"], str(path)) from None
+    data = read_spec(path, "spec", OptimizeSpecError)
     return optimize_spec_from_dict(data, path.parent, path.stem, str(path))
 
 
 def optimize_spec_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".", name: str = "optimize",
                             source: str = "optimize spec") -> OptimizeSpec:
     base_dir = Path(base_dir)
-    problems = _structure_problems(data)
-    if problems:
-        raise OptimizeSpecError(problems, source)
-    method = data.get("method", "cma")
-    protocol = data.get("protocol", "steady")
-    solver = data.get("solver", "box")
-    options = data.get("options", {})
-    scene_path = (base_dir / data["scene"]).resolve()
-    fixed = dict(data.get("set", {}))
-    fixed_texts = [override_text(k, v) for k, v in fixed.items()] + [f'protocol="{protocol}"']
+    spec = validated(OptimizeSpecModel, data, source, OptimizeSpecError)
+    problems = _agreement_problems(spec)
+    scene_path = (base_dir / spec.scene).resolve()
+    fixed = dict(spec.set)
+    fixed_texts = [override_text(k, v) for k, v in fixed.items()] + [f'protocol="{spec.protocol}"']
     try:
         base = load_scene(scene_path, fixed_texts)
     except SceneError as exc:
-        raise OptimizeSpecError([f"scene ({scene_path}): {p}" for p in exc.problems], source) from None
+        raise OptimizeSpecError(problems + [f"scene ({scene_path}): {p}" for p in exc.problems], source) from None
 
+    gradient = spec.method in GRADIENT_METHODS
     parameters = []
-    for pname, table in data["parameters"].items():
+    for pname, table in spec.parameters.items():
         where = f"parameters.{pname}"
+        if pname in fixed:   # already refused by _agreement_problems; its scenes would only repeat that
+            continue
         try:
-            if method in GRADIENT_METHODS:
+            if gradient:
                 resolve_parameter(pname, base)
             current = _current_value(pname, base)
         except SceneError as exc:
-            problems += [f"{where}: {p}" + (f" ({method} needs continuous parameters of the limit cycle)"
-                                             if method in GRADIENT_METHODS else "") for p in exc.problems]
+            problems += [f"{where}: {p}" + (f" ({spec.method} needs continuous parameters of the limit cycle)"
+                                             if gradient else "") for p in exc.problems]
             continue
-        lower, upper = float(table["lower"]), float(table["upper"])
-        scale = table.get("scale", "linear")
-        if "start" in table:
-            start = float(table["start"])
+        lower, upper = float(table.lower), float(table.upper)
+        if table.start is not None:
+            start = float(table.start)
         elif current is not None and lower <= current <= upper:
             start = current
         else:
-            start = math.sqrt(lower * upper) if scale == "log" else 0.5 * (lower + upper)
+            start = math.sqrt(lower * upper) if table.scale == "log" else 0.5 * (lower + upper)
         if not lower <= start <= upper:
             problems.append(f"{where}.start = {start!r}: must lie within [lower, upper] = [{lower!r}, {upper!r}]")
             continue
-        parameter = Parameter(pname, lower, upper, scale, start)
         for label, value in (("lower", lower), ("upper", upper)):
             try:
-                load_scene(scene_path, scene_texts(fixed, protocol, {pname: value}, base))
+                load_scene(scene_path, scene_texts(fixed, spec.protocol, {pname: value}, base))
             except SceneError as exc:
                 problems += [f"{where}.{label} = {value!r}: {p}" for p in exc.problems]
-        parameters.append(parameter)
-    problems += environment_problems(base, method, protocol)
-    if protocol != "steady" and method in GRADIENT_METHODS:
-        problems.append(f"method = {method!r}: gradients are those of the limit cycle; needs protocol = 'steady'")
-    if method in GRADIENT_METHODS:
-        for observable in [data["objective"]["observable"], *data.get("constraints", {})]:
-            if observable not in DIFFERENTIABLE:
-                problems.append(f"{observable!r}: {method} needs its derivative; differentiable observables: "
-                                f"{', '.join(DIFFERENTIABLE)}")
-    landscape = int(options.get("landscape", 0))
-    if landscape and len(parameters) != 2:
-        problems.append(f"options.landscape = {landscape}: a landscape needs exactly two parameters "
-                        f"(the spec has {len(data['parameters'])})")
+        parameters.append(Parameter(pname, lower, upper, table.scale, start))
+    problems += environment_problems(base, spec.method, spec.protocol)
     if problems:
         raise OptimizeSpecError(problems, source)
-    constraints = tuple(Constraint(cname, table.get("max"), table.get("min"))
-                        for cname, table in data.get("constraints", {}).items())
-    output = (base_dir / data["output"]).resolve()
-    return OptimizeSpec(name, data.get("description", ""), source, scene_path, output, solver, protocol, method,
-                        int(data.get("budget", 100)), int(data.get("seed", 1)), data["objective"]["observable"],
-                        data["objective"].get("sense", "maximize"), fixed, tuple(parameters), constraints,
-                        float(options.get("sigma0", 0.25)), options.get("popsize"), float(options.get("penalty", 1e3)),
-                        landscape, base)
+    constraints = tuple(Constraint(cname, table.max, table.min) for cname, table in spec.constraints.items())
+    options = spec.options
+    return OptimizeSpec(name, spec.description, source, scene_path, (base_dir / spec.output).resolve(), spec.solver,
+                        spec.protocol, spec.method, spec.budget, spec.seed, spec.objective.observable,
+                        spec.objective.sense, fixed, tuple(parameters), constraints, float(options.sigma0),
+                        options.popsize, float(options.penalty), options.landscape, base)
 
 
 def environment_problems(scene: Scene, method: str, protocol: str) -> list[str]:
@@ -316,111 +365,6 @@ def _current_value(name: str, scene: Scene) -> float | None:
     if isinstance(node, bool) or not isinstance(node, (int, float)):
         raise SceneError([f"{name!r} = {node!r} is not numeric"])
     return float(node)
-
-
-def _number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def _unknown(table: Mapping, allowed: tuple, where: str) -> list[str]:
-    out = []
-    for key in table:
-        if key not in allowed:
-            close = difflib.get_close_matches(str(key), allowed, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            out.append(f"unknown key {key!r} in {where}{hint}; allowed keys: {', '.join(allowed)}")
-    return out
-
-
-def _structure_problems(data: Mapping[str, Any]) -> list[str]:
-    problems = _unknown(data, TOP_LEVEL_KEYS, "the spec")
-    for key in ("scene", "output"):
-        if not isinstance(data.get(key), str):
-            problems.append(f"{key}: required, a path (relative to the spec)")
-    for key, allowed, default in (("solver", SOLVERS, "box"), ("protocol", PROTOCOLS, "steady"),
-                                  ("method", METHODS, "cma")):
-        if data.get(key, default) not in allowed:
-            problems.append(f"{key} = {data[key]!r}: allowed values are {', '.join(map(repr, allowed))}")
-    budget = data.get("budget", 100)
-    if not isinstance(budget, int) or isinstance(budget, bool) or not 1 <= budget <= MAX_BUDGET:
-        problems.append(f"budget = {budget!r}: must be an integer (allowed: 1 <= budget <= {MAX_BUDGET})")
-    seed = data.get("seed", 1)
-    if not isinstance(seed, int) or isinstance(seed, bool) or not 1 <= seed < 2 ** 31:
-        problems.append(f"seed = {seed!r}: must be an integer (allowed: 1 <= seed < 2**31)")
-    if not isinstance(data.get("description", ""), str):
-        problems.append("description: must be a string")
-    objective = data.get("objective")
-    if not isinstance(objective, Mapping):
-        problems.append("objective: required, a table with observable = NAME and sense = 'maximize' | 'minimize'")
-    else:
-        problems += _unknown(objective, ("observable", "sense"), "[objective]")
-        if objective.get("observable") not in OBJECTIVES:
-            problems.append(f"objective.observable = {objective.get('observable')!r}: not an observable; allowed: "
-                            f"{', '.join(OBJECTIVES)}")
-        if objective.get("sense", "maximize") not in SENSES:
-            problems.append(f"objective.sense = {objective['sense']!r}: allowed values are 'maximize', 'minimize'")
-    fixed = data.get("set", {})
-    if not isinstance(fixed, Mapping):
-        problems.append("set: must be a table of override names and values")
-    parameters = data.get("parameters")
-    if not isinstance(parameters, Mapping) or not parameters:
-        problems.append("parameters: required, at least one table such as [parameters.Q] with lower, upper")
-        parameters = {}
-    for name, table in parameters.items():
-        where = f"parameters.{name}"
-        if not isinstance(table, Mapping):
-            problems.append(f"{where}: must be a table with lower, upper (and scale, start)")
-            continue
-        problems += _unknown(table, PARAMETER_KEYS, f"[{where}]")
-        if isinstance(fixed, Mapping) and name in fixed:
-            problems.append(f"{where}: also fixed in [set]; give it in one place")
-        lower, upper = table.get("lower"), table.get("upper")
-        bad = False
-        for label, value in (("lower", lower), ("upper", upper)):
-            if not _number(value) or not math.isfinite(value):
-                problems.append(f"{where}.{label} = {value!r}: required, a finite number")
-                bad = True
-        if not bad and not lower < upper:
-            problems.append(f"{where}: lower = {lower!r} must be below upper = {upper!r}")
-            bad = True
-        scale = table.get("scale", "linear")
-        if scale not in SCALES:
-            problems.append(f"{where}.scale = {scale!r}: allowed values are 'linear', 'log'")
-        elif scale == "log" and not bad and lower <= 0:
-            problems.append(f"{where}: a log scale needs lower > 0 (got {lower!r})")
-        if "start" in table and (not _number(table["start"]) or not math.isfinite(table["start"])):
-            problems.append(f"{where}.start = {table['start']!r}: must be a finite number")
-    constraints = data.get("constraints", {})
-    if not isinstance(constraints, Mapping):
-        problems.append("constraints: must hold tables such as [constraints.max_curvature] with max (and/or min)")
-        constraints = {}
-    for name, table in constraints.items():
-        where = f"constraints.{name}"
-        if name not in OBJECTIVES:
-            problems.append(f"{where}: not an observable; allowed: {', '.join(OBJECTIVES)}")
-        if not isinstance(table, Mapping) or not any(k in table for k in CONSTRAINT_KEYS):
-            problems.append(f"{where}: must be a table with max and/or min")
-            continue
-        problems += _unknown(table, CONSTRAINT_KEYS, f"[{where}]")
-        for key in CONSTRAINT_KEYS:
-            if key in table and (not _number(table[key]) or not math.isfinite(table[key])):
-                problems.append(f"{where}.{key} = {table[key]!r}: must be a finite number")
-    options = data.get("options", {})
-    if not isinstance(options, Mapping):
-        problems.append("options: must be a table")
-        options = {}
-    problems += _unknown(options, OPTION_KEYS, "[options]")
-    if "sigma0" in options and (not _number(options["sigma0"]) or not 0 < options["sigma0"] <= 1):
-        problems.append(f"options.sigma0 = {options['sigma0']!r}: allowed 0 < sigma0 <= 1 (the unit box)")
-    if "popsize" in options and (not isinstance(options["popsize"], int) or not 2 <= options["popsize"] <= 1000):
-        problems.append(f"options.popsize = {options['popsize']!r}: an integer, 2 <= popsize <= 1000")
-    if "penalty" in options and (not _number(options["penalty"]) or not options["penalty"] >= 0):
-        problems.append(f"options.penalty = {options['penalty']!r}: a number >= 0")
-    if "landscape" in options and (not isinstance(options["landscape"], int)
-                                   or not 0 <= options["landscape"] <= MAX_LANDSCAPE):
-        problems.append(f"options.landscape = {options['landscape']!r}: an integer, 0 (none) or 2 <= n <= "
-                        f"{MAX_LANDSCAPE}")
-    return problems
 
 
 __all__ = ["OptimizeSpec", "OptimizeSpecError", "Parameter", "Constraint", "load_optimize_spec",
