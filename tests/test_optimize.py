@@ -147,7 +147,7 @@ def test_resume_after_kill_9_gives_the_same_history(tmp_path):
     assert 5 <= partial < len(_trace(reference))
     done = _cli("optimize", spec, "--workers", "1", "--no-plots")
     assert done.returncode == 0, done.stderr
-    assert f"from the history" in done.stdout
+    assert "from the history" in done.stdout
     assert _trace(history) == _trace(reference)
 
 

@@ -98,7 +98,11 @@ def refused(tmp_path, capsys, data) -> list[str]:
     spec.write_text(tomli_w.dumps(data))
     assert main(["sweep", str(spec), "--dry-run"]) == 2
     assert not list(tmp_path.glob("*.nc"))
-    return [line[len("  - "):] for line in capsys.readouterr().err.splitlines() if line.startswith("  - ")]
+    problems = [line[len("  - "):] for line in capsys.readouterr().err.splitlines() if line.startswith("  - ")]
+    with pytest.raises(SweepSpecError) as info:                             # the same from the API
+        sweep_spec_from_dict(data, tmp_path)
+    assert info.value.problems == problems
+    return problems
 
 
 @pytest.mark.parametrize("change, field, named", [
