@@ -64,16 +64,20 @@ class Contact(StrictModel):
     """Unilateral contact with the ground surface (3D; docs/environment.md §2)."""
 
     stiffness: float = Field(1e4, gt=0, le=1e12, description="contact stiffness k per stretched length, "
-                                                            "m c²/L² (the body sinks g~/k at rest)")
+                                                            "m c²/L² (the body sinks g~/k at rest)",
+                             json_schema_extra={"unit": "N/m^2"})
     damping: Optional[float] = Field(None, ge=0, le=1e12, description="contact damping c per stretched length, "
-                                                                     "m c/L² (default 2 sqrt(k), critical)")
-    smoothing: float = Field(1e-4, gt=0, le=1.0, description="width δ of the softplus penetration, L")
+                                                                     "m c/L² (default 2 sqrt(k), critical)",
+                                     json_schema_extra={"unit": "N s/m^2"})
+    smoothing: float = Field(1e-4, gt=0, le=1.0, description="width δ of the softplus penetration, L",
+                             json_schema_extra={"unit": "m"})
     at_surface: bool = Field(False, description="friction acts at the contact point one radius below the axis "
                                                 "(the body can roll); off: at the axis (the paper's model)")
 
     roll_friction: Optional[float] = Field(None, ge=0, le=1.0, description="lever arm ℓ of the friction couple "
                                            "that resists the section's spin about its axis (a belly), L (default "
-                                           "0.05, 0 with at_surface; 0: the section rolls freely)")
+                                           "0.05, 0 with at_surface; 0: the section rolls freely)",
+                                           json_schema_extra={"unit": "m"})
 
     def roll_arm(self, radius: float) -> float:
         """ℓ of the roll friction (docs/environment.md §2.1)."""
@@ -90,21 +94,26 @@ class StaticFriction(StrictModel):
     """A static coefficient above the kinetic one, with a smooth Stribeck decay (§3.3)."""
 
     ratio: float = Field(ge=1.0, le=100.0, description="μ_s/μ_k, the static over the kinetic coefficient")
-    stribeck_speed: float = Field(gt=0, le=10.0, description="speed v_s over which the static excess decays, c")
+    stribeck_speed: float = Field(gt=0, le=10.0, description="speed v_s over which the static excess decays, c",
+                                  json_schema_extra={"unit": "m/s"})
 
 
 class Medium(StrictModel):
     """Resistive-force drag (§4): ``C_t`` and ``C_n`` given, or from a viscosity."""
 
-    C_t: Optional[float] = Field(None, gt=0, le=1e6, description="tangential drag per unstretched length, m c/L")
-    C_n: Optional[float] = Field(None, gt=0, le=1e6, description="normal drag per unstretched length, m c/L")
+    C_t: Optional[float] = Field(None, gt=0, le=1e6, description="tangential drag per unstretched length, m c/L",
+                                 json_schema_extra={"unit": "N s/m^2"})
+    C_n: Optional[float] = Field(None, gt=0, le=1e6, description="normal drag per unstretched length, m c/L",
+                                 json_schema_extra={"unit": "N s/m^2"})
     viscosity: Optional[float] = Field(None, gt=0, le=1e6, description="viscosity μ~ = μ L/(m c) (then "
-                                                                      "C_t, C_n from the formula)")
+                                                                      "C_t, C_n from the formula)",
+                                       json_schema_extra={"unit": "Pa s"})
     formula: Literal["lighthill", "gray_hancock"] = Field(
         "lighthill", description="slender-body coefficients from the viscosity: Lighthill (1976) or "
                                  "Gray & Hancock (1955)")
     wavelength: Optional[float] = Field(None, gt=0, le=1e3, description="wavelength λ of the formulas, L "
-                                                                       "(default 1/n_w of the actuation, else 1)")
+                                                                       "(default 1/n_w of the actuation, else 1)",
+                                        json_schema_extra={"unit": "m"})
 
     @model_validator(mode="after")
     def _one_way(self) -> "Medium":
@@ -133,7 +142,8 @@ class Medium(StrictModel):
 class FrictionValues(StrictModel):
     """Friction values of a region: ``kappa2`` and the tangential ratio(s); absent values are the ground's."""
 
-    kappa2: Optional[float] = Field(None, ge=0, le=1e6, description="κ2 = g L μ_n/c² in this region")
+    kappa2: Optional[float] = Field(None, ge=0, le=1e6, description="κ2 = g L μ_n/c² in this region",
+                                    json_schema_extra={"si_key": "mu_n", "unit": "friction"})
     kappa1: Optional[float] = Field(None, ge=0, le=1e3, description="κ1 = μ_τ/μ_n in this region (both ways)")
     kappa1_forward: Optional[float] = Field(None, ge=0, le=1e3, description="μ_f/μ_n in this region")
     kappa1_backward: Optional[float] = Field(None, ge=0, le=1e3, description="μ_b/μ_n in this region")
@@ -163,10 +173,10 @@ class Patch(FrictionValues):
     """A rectangle ``x = [x0, x1]``, ``y = [y0, y1]`` or a disc (``centre``, ``radius``) of other friction."""
 
     shape: Literal["rectangle", "disc"] = "rectangle"
-    x: Optional[list[float]] = Field(None, description="rectangle: [x0, x1], L")
-    y: Optional[list[float]] = Field(None, description="rectangle: [y0, y1], L")
-    centre: Optional[list[float]] = Field(None, description="disc: [cx, cy], L")
-    radius: Optional[float] = Field(None, gt=0, le=1e6, description="disc: radius, L")
+    x: Optional[list[float]] = Field(None, description="rectangle: [x0, x1], L", json_schema_extra={"unit": "m"})
+    y: Optional[list[float]] = Field(None, description="rectangle: [y0, y1], L", json_schema_extra={"unit": "m"})
+    centre: Optional[list[float]] = Field(None, description="disc: [cx, cy], L", json_schema_extra={"unit": "m"})
+    radius: Optional[float] = Field(None, gt=0, le=1e6, description="disc: radius, L", json_schema_extra={"unit": "m"})
 
     @model_validator(mode="after")
     def _geometry(self) -> "Patch":
@@ -191,7 +201,7 @@ class Stripes(StrictModel):
     """Parallel stripes across ``direction``: a ``fraction`` of every ``period`` has the stripe values."""
 
     direction: float = Field(0.0, ge=-360, le=360, description="the stripes repeat along this direction, degrees")
-    period: float = Field(gt=0, le=1e6, description="period P of the stripes, L")
+    period: float = Field(gt=0, le=1e6, description="period P of the stripes, L", json_schema_extra={"unit": "m"})
     fraction: float = Field(0.5, gt=0, lt=1, description="part of each period covered by a stripe")
     values: FrictionValues = Field(description="friction values on the stripes")
 
@@ -205,8 +215,10 @@ class Stripes(StrictModel):
 class Grid(StrictModel):
     """A rectilinear table ``[y_j][x_i]`` (rows along y), interpolated by the bicubic spline."""
 
-    x: list[float] = Field(description="grid x coordinates, strictly increasing, at least 4, L")
-    y: list[float] = Field(description="grid y coordinates, strictly increasing, at least 4, L")
+    x: list[float] = Field(description="grid x coordinates, strictly increasing, at least 4, L",
+                           json_schema_extra={"unit": "m"})
+    y: list[float] = Field(description="grid y coordinates, strictly increasing, at least 4, L",
+                           json_schema_extra={"unit": "m"})
 
     def check_axes(self) -> None:
         for name in ("x", "y"):
@@ -230,7 +242,8 @@ class Grid(StrictModel):
 
 
 class FrictionGrid(Grid):
-    kappa2: Optional[list[list[float]]] = Field(None, description="κ2 at the grid points [y_j][x_i]")
+    kappa2: Optional[list[list[float]]] = Field(None, description="κ2 at the grid points [y_j][x_i]",
+                                                json_schema_extra={"si_key": "mu_n", "unit": "friction"})
     kappa1: Optional[list[list[float]]] = Field(None, description="κ1 at the grid points")
     kappa1_forward: Optional[list[list[float]]] = Field(None, description="μ_f/μ_n at the grid points")
     kappa1_backward: Optional[list[list[float]]] = Field(None, description="μ_b/μ_n at the grid points")
@@ -258,7 +271,8 @@ class FrictionGrid(Grid):
 class FrictionMap(StrictModel):
     """Friction that varies over the ground: one of ``patches``, ``stripes`` or ``grid`` (§3.2)."""
 
-    edge: float = Field(0.02, gt=0, le=1e3, description="width of the smooth transition at a boundary, L")
+    edge: float = Field(0.02, gt=0, le=1e3, description="width of the smooth transition at a boundary, L",
+                        json_schema_extra={"unit": "m"})
     patches: Optional[list[Patch]] = None
     stripes: Optional[Stripes] = None
     grid: Optional[FrictionGrid] = None
@@ -277,12 +291,15 @@ class HeightComponent(StrictModel):
     """One analytic part of a terrain: a ``sine`` wave, a Gaussian ``bump`` or a ``plane``."""
 
     kind: Literal["sine", "bump", "plane"]
-    amplitude: float = Field(0.0, ge=-1e3, le=1e3, description="sine, bump: amplitude, L")
-    wavelength: Optional[float] = Field(None, gt=0, le=1e6, description="sine: wavelength, L")
+    amplitude: float = Field(0.0, ge=-1e3, le=1e3, description="sine, bump: amplitude, L",
+                             json_schema_extra={"unit": "m"})
+    wavelength: Optional[float] = Field(None, gt=0, le=1e6, description="sine: wavelength, L",
+                                        json_schema_extra={"unit": "m"})
     direction: float = Field(0.0, ge=-360, le=360, description="sine: direction of the wave vector, degrees")
     phase: float = Field(0.0, ge=-1e3, le=1e3, description="sine: phase, radians")
-    centre: Optional[list[float]] = Field(None, description="bump: [cx, cy], L")
-    width: Optional[float] = Field(None, gt=0, le=1e6, description="bump: standard deviation σ, L")
+    centre: Optional[list[float]] = Field(None, description="bump: [cx, cy], L", json_schema_extra={"unit": "m"})
+    width: Optional[float] = Field(None, gt=0, le=1e6, description="bump: standard deviation σ, L",
+                                   json_schema_extra={"unit": "m"})
     gradient: Optional[list[float]] = Field(None, description="plane: [∂h/∂x, ∂h/∂y]")
 
     @model_validator(mode="after")
@@ -297,7 +314,8 @@ class HeightComponent(StrictModel):
 
 
 class HeightGrid(Grid):
-    z: list[list[float]] = Field(description="heights at the grid points [y_j][x_i], L")
+    z: list[list[float]] = Field(description="heights at the grid points [y_j][x_i], L",
+                                 json_schema_extra={"unit": "m"})
 
     @model_validator(mode="after")
     def _check(self) -> "HeightGrid":
@@ -325,7 +343,8 @@ class Environment(StrictModel):
     """What surrounds the body besides the paper's flat ground (docs/environment.md)."""
 
     gravity: Optional[float] = Field(None, gt=0, le=1e6, description="gravity g~ = g L/c² (needed by a slope "
-                                                                    "and by contact; μ_n = κ2/g~)")
+                                                                    "and by contact; μ_n = κ2/g~)",
+                                     json_schema_extra={"unit": "m/s^2"})
     slope: float = Field(0.0, gt=-90.0, lt=90.0, description="tilt of the ground, degrees (the body faces "
                                                              "uphill for slope > 0)")
     uphill: Optional[float] = Field(None, ge=-360, le=360, description="uphill direction in the ground plane, "

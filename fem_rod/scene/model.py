@@ -34,26 +34,35 @@ class StrictModel(BaseModel):
 class Body(StrictModel):
     """Material of the rod (MODEL.md §3): stiffnesses and Kelvin–Voigt damping."""
 
-    EI: float = Field(13.0, gt=0, le=1e9, description="bending stiffness EI~ = EI/(m L² c²)")
-    EA: float = Field(1e4, gt=0, le=1e12, description="axial stiffness EA~ = EA/(m c²)")
+    EI: float = Field(13.0, gt=0, le=1e9, description="bending stiffness EI~ = EI/(m L² c²)",
+                      json_schema_extra={"unit": "N m^2"})
+    EA: float = Field(1e4, gt=0, le=1e12, description="axial stiffness EA~ = EA/(m c²)",
+                      json_schema_extra={"unit": "N"})
     inextensible: bool = Field(False, description="impose ε = 0 (the EA → ∞ limit); EA is then ignored")
-    GJ: Optional[float] = Field(None, gt=0, le=1e9, description="torsional stiffness GJ~ (3D; default EI~)")
-    alpha: float = Field(0.0, ge=0, le=1e6, description="Kelvin–Voigt damping time α~ = α c/L of bending")
-    alpha_axial: float = Field(0.0, ge=0, le=1e6, description="Kelvin–Voigt damping time of the axial strain (off by default)")
+    GJ: Optional[float] = Field(None, gt=0, le=1e9, description="torsional stiffness GJ~ (3D; default EI~)",
+                                json_schema_extra={"unit": "N m^2"})
+    alpha: float = Field(0.0, ge=0, le=1e6, description="Kelvin–Voigt damping time α~ = α c/L of bending",
+                         json_schema_extra={"unit": "s"})
+    alpha_axial: float = Field(0.0, ge=0, le=1e6, description="Kelvin–Voigt damping time of the axial strain (off by default)",
+                               json_schema_extra={"unit": "s"})
     moment_balance: Literal["tjavaras", "kirchhoff"] = Field(
         "tjavaras", description="(1+ε) powers of the moment balance: Tjavaras' (1+ε)³ τ×T + (1+ε)² Q, "
                                 "or the standard Kirchhoff (1+ε) τ×T + Q (MODEL.md §3)")
-    radius: float = Field(0.02, gt=0, le=1.0, description="cross-section radius in body lengths (drawing only)")
+    radius: float = Field(0.02, gt=0, le=1.0, description="cross-section radius in body lengths (drawing only)",
+                          json_schema_extra={"unit": "m"})
     natural_curvature: Optional[list[float]] = Field(
         None, description="stress-free Darboux vector [Ω_τ, Ω_n, Ω_b] (local, constant along s), in 1/L: "
-                          "M = EI (Ω - Ω0) in bending, GJ (Ω_τ - Ω0_τ) in torsion; planar scenes use Ω_b only")
+                          "M = EI (Ω - Ω0) in bending, GJ (Ω_τ - Ω0_τ) in torsion; planar scenes use Ω_b only",
+        json_schema_extra={"unit": "1/m"})
     rotary_inertia: Optional[float] = Field(
         None, gt=0, le=1e6, description="3D: polar rotary inertia per unit length about τ, J~ = ρJ/(m L²); "
-                                        "fixes the torsion gauge (default radius²/2, a solid circular section)")
+                                        "fixes the torsion gauge (default radius²/2, a solid circular section)",
+        json_schema_extra={"unit": "kg m"})
     bending_inertia: float = Field(
         0.0, ge=0, le=1e6, description="rotary inertia of the sections about n and b per unit length, "
                                        "I~ = ρI/(m L²) (a Rayleigh rod; radius²/4 for a solid circle). 0, the "
-                                       "default, is the paper's rod; FEM solvers only")
+                                       "default, is the paper's rod; FEM solvers only",
+        json_schema_extra={"unit": "kg m"})
 
     @model_validator(mode="after")
     def _check_natural_curvature(self) -> "Body":
@@ -85,14 +94,20 @@ class Body(StrictModel):
 class Ground(StrictModel):
     """Anisotropic regularised Coulomb friction on the plane z = 0 (MODEL.md §4)."""
 
-    kappa2: float = Field(7.8, ge=0, le=1e6, description="normal friction κ2 = g L μ_n / c²")
-    kappa1: Optional[float] = Field(None, ge=0, le=1e3, description="friction ratio κ1 = μ_τ/μ_n (default 0)")
-    kappa1_forward: Optional[float] = Field(None, ge=0, le=1e3, description="μ_f/μ_n for sliding towards the head (V_τ > 0)")
-    kappa1_backward: Optional[float] = Field(None, ge=0, le=1e3, description="μ_b/μ_n for sliding towards the tail (V_τ < 0)")
-    eps_v: float = Field(1e-3, gt=0, le=10.0, description="friction regularisation speed ε_v, in units of c")
+    kappa2: float = Field(7.8, ge=0, le=1e6, description="normal friction κ2 = g L μ_n / c²",
+                          json_schema_extra={"si_key": "mu_n", "unit": "friction"})
+    kappa1: Optional[float] = Field(None, ge=0, le=1e3, description="friction ratio κ1 = μ_τ/μ_n (default 0)",
+                                    json_schema_extra={"si_key": "mu_t", "unit": "per mu_n"})
+    kappa1_forward: Optional[float] = Field(None, ge=0, le=1e3, description="μ_f/μ_n for sliding towards the head (V_τ > 0)",
+                                            json_schema_extra={"si_key": "mu_f", "unit": "per mu_n"})
+    kappa1_backward: Optional[float] = Field(None, ge=0, le=1e3, description="μ_b/μ_n for sliding towards the tail (V_τ < 0)",
+                                             json_schema_extra={"si_key": "mu_b", "unit": "per mu_n"})
+    eps_v: float = Field(1e-3, gt=0, le=10.0, description="friction regularisation speed ε_v, in units of c",
+                         json_schema_extra={"unit": "m/s"})
     support_damping: float = Field(
         1000.0, ge=0, le=1e8, description="3D: the plane carries the body (MODEL.md §4, no lift-off) through a "
-                                         "vertical force -c V_z per length, in m c/L units; 0 lets it leave")
+                                         "vertical force -c V_z per length, in m c/L units; 0 lets it leave",
+        json_schema_extra={"unit": "N s/m^2"})
 
     @model_validator(mode="after")
     def _one_tangential_law(self) -> "Ground":
@@ -171,9 +186,11 @@ class ActuationComponent(StrictModel):
     shape: Literal["wave", "bias", "table"] = "wave"
     mode: ActuationMode = "torque"
     axis: Literal["b", "n"] = Field("b", description="local axis: b (bending in the plane) or n (out of the plane, 3D)")
-    amplitude: float = Field(1.0, ge=-1e7, le=1e7, description="A, in the mode's unit (signed: a bias turns)")
+    amplitude: float = Field(1.0, ge=-1e7, le=1e7, description="A, in the mode's unit (signed: a bias turns)",
+                             json_schema_extra={"unit": "mode"})
     n_w: float = Field(1.0, gt=0, le=100.0, description="wave: number of waves on the body")
-    speed: float = Field(1.0, ge=0, le=100.0, description="wave: its speed along the body, units of c")
+    speed: float = Field(1.0, ge=0, le=100.0, description="wave: its speed along the body, units of c",
+                         json_schema_extra={"unit": "m/s"})
     phase: float = Field(0.0, ge=-1e3, le=1e3, description="wave: phase offset, radians")
     direction: Literal["tail_to_head", "head_to_tail"] = "tail_to_head"
     envelope: Optional[list[list[float]]] = Field(None, description="knots [[s, a], ...] of the envelope e(s)")
@@ -205,20 +222,28 @@ class ProprioceptiveControl(StrictModel):
 
     mode: ActuationMode = Field("curvature", description="what the activation drives (as a component's mode)")
     axis: Literal["b", "n"] = "b"
-    amplitude: float = Field(5.0, ge=-1e7, le=1e7, description="A: the activation of a switched unit, in the mode's unit")
+    amplitude: float = Field(5.0, ge=-1e7, le=1e7, description="A: the activation of a switched unit, in the mode's unit",
+                             json_schema_extra={"unit": "mode"})
     segments: int = Field(12, ge=2, le=1000, description="number of units along the body")
     field_offset: float = Field(0.0, ge=-1.0, le=1.0, description="δ: start of a unit's receptive field from its "
-                                                                 "centre, body lengths (> 0 ahead, towards the head)")
-    field_length: float = Field(0.1, gt=0, le=1.0, description="ℓ: length of the receptive field, body lengths")
-    threshold: float = Field(1.0, gt=0, le=1e6, description="θ: sensed curvature (1/L) that switches a unit")
+                                                                 "centre, body lengths (> 0 ahead, towards the head)",
+                                json_schema_extra={"unit": "m"})
+    field_length: float = Field(0.1, gt=0, le=1.0, description="ℓ: length of the receptive field, body lengths",
+                                json_schema_extra={"unit": "m"})
+    threshold: float = Field(1.0, gt=0, le=1e6, description="θ: sensed curvature (1/L) that switches a unit",
+                             json_schema_extra={"unit": "1/m"})
     switch: Literal["hysteresis", "sigmoid"] = Field("hysteresis", description="bistable switch or tanh(K/θ)")
     head: Literal["pacemaker", "self"] = Field("self", description="the head units: a square-wave pacemaker of "
                                                                    "head_frequency, or a self-oscillator")
-    head_fraction: float = Field(0.1, ge=0, le=0.5, description="the head region, body lengths from s = 1")
-    head_frequency: float = Field(1.0, gt=0, le=1e3, description="pacemaker frequency, 1/time")
+    head_fraction: float = Field(0.1, ge=0, le=0.5, description="the head region, body lengths from s = 1",
+                                 json_schema_extra={"unit": "m"})
+    head_frequency: float = Field(1.0, gt=0, le=1e3, description="pacemaker frequency, 1/time",
+                                  json_schema_extra={"unit": "Hz"})
     head_threshold: float = Field(3.0, gt=0, le=1e6, description="self-oscillating head: the curvature (1/L) it bends "
-                                                                 "to before it switches")
-    muscle_time: float = Field(0.1, ge=0, le=1e3, description="τ_m: the activation relaxes to its switch in this time")
+                                                                 "to before it switches",
+                                  json_schema_extra={"unit": "1/m"})
+    muscle_time: float = Field(0.1, ge=0, le=1e3, description="τ_m: the activation relaxes to its switch in this time",
+                               json_schema_extra={"unit": "s"})
 
 
 # Fields of the single-wave [actuation] table that a list of components replaces.
@@ -252,7 +277,8 @@ class Actuation(StrictModel):
 
     mode: ActuationMode = "torque"
     amplitude: float = Field(66.0, ge=0, le=1e7, description="wave amplitude (Q~ for the torque mode), a "
-                                                              "magnitude: a sign change is a phase of π")
+                                                              "magnitude: a sign change is a phase of π",
+                             json_schema_extra={"unit": "mode"})
     n_w: float = Field(1.0, gt=0, le=100.0, description="number of waves on the body")
     phase: float = Field(0.0, ge=-1e3, le=1e3, description="phase offset of the wave, radians")
     direction: Literal["tail_to_head", "head_to_tail"] = Field(
@@ -325,12 +351,16 @@ class InitialState(StrictModel):
 
     shape: Literal["straight", "natural"] = Field(
         "straight", description="start straight, or in the stress-free shape of body.natural_curvature")
-    heading: float = Field(0.0, ge=-360, le=360, description="angle of the body axis (tail to head) from x, degrees")
+    heading: float = Field(0.0, ge=-360, le=360, description="angle of the body axis (tail to head) from x, degrees",
+                           json_schema_extra={"unit": "degrees"})
     velocity: list[float] = Field(default_factory=lambda: [0.0, 0.0],
-                                  description="rigid translation velocity [vx, vy] or [vx, vy, vz], units of c")
-    spin: float = Field(0.0, ge=-1e4, le=1e4, description="rigid angular velocity about the centre (about z or spin_axis), rad per L/c")
+                                  description="rigid translation velocity [vx, vy] or [vx, vy, vz], units of c",
+                                  json_schema_extra={"unit": "m/s"})
+    spin: float = Field(0.0, ge=-1e4, le=1e4, description="rigid angular velocity about the centre (about z or spin_axis), rad per L/c",
+                        json_schema_extra={"unit": "rad/s"})
     mode: int = Field(0, ge=0, le=3, description="free–free bending mode (1..3) of a lateral velocity profile; 0 for none")
-    mode_velocity: float = Field(0.0, ge=-1e3, le=1e3, description="peak lateral speed of that mode, units of c")
+    mode_velocity: float = Field(0.0, ge=-1e3, le=1e3, description="peak lateral speed of that mode, units of c",
+                                 json_schema_extra={"unit": "m/s"})
     spin_axis: Optional[list[float]] = Field(
         None, description="axis [x, y, z] of the rigid spin through the centre (default z, the ground normal; "
                           "any other axis needs dim = 3)")
@@ -340,7 +370,7 @@ class InitialState(StrictModel):
     twist_mode: int = Field(0, ge=0, le=3, description="3D: free–free torsion mode cos(kπ s/L) (1..3) of the "
                                                        "angular velocity about the body axis; 0 for none")
     twist_velocity: float = Field(0.0, ge=-1e4, le=1e4, description="peak angular velocity of that torsion mode, "
-                                                                     "rad per L/c")
+                                                                     "rad per L/c", json_schema_extra={"unit": "rad/s"})
 
     @model_validator(mode="after")
     def _check_velocity(self) -> "InitialState":
@@ -398,13 +428,19 @@ class EndCondition(StrictModel):
     """
 
     kind: Literal["free", "pinned", "clamped", "prescribed"] = "free"
-    position: Optional[list[float]] = Field(None, description="held end position [x, y, z] (default: initial)")
-    velocity: Optional[list[float]] = Field(None, description="prescribed: constant end velocity [vx, vy, vz]")
-    amplitude: Optional[list[float]] = Field(None, description="prescribed: oscillation amplitude [ax, ay, az]")
-    frequency: float = Field(0.0, ge=0, le=1e4, description="prescribed: oscillation frequency, per time unit")
+    position: Optional[list[float]] = Field(None, description="held end position [x, y, z] (default: initial)",
+                                            json_schema_extra={"unit": "m"})
+    velocity: Optional[list[float]] = Field(None, description="prescribed: constant end velocity [vx, vy, vz]",
+                                            json_schema_extra={"unit": "m/s"})
+    amplitude: Optional[list[float]] = Field(None, description="prescribed: oscillation amplitude [ax, ay, az]",
+                                             json_schema_extra={"unit": "m"})
+    frequency: float = Field(0.0, ge=0, le=1e4, description="prescribed: oscillation frequency, per time unit",
+                             json_schema_extra={"unit": "Hz"})
     hold_orientation: bool = Field(True, description="prescribed: keep the end's initial orientation")
-    force: Optional[list[float]] = Field(None, description="end force [Fx, Fy, Fz] (free end)")
-    moment: Optional[list[float]] = Field(None, description="end moment [Mx, My, Mz] (free or pinned end)")
+    force: Optional[list[float]] = Field(None, description="end force [Fx, Fy, Fz] (free end)",
+                                         json_schema_extra={"unit": "N"})
+    moment: Optional[list[float]] = Field(None, description="end moment [Mx, My, Mz] (free or pinned end)",
+                                          json_schema_extra={"unit": "N m"})
     load: Literal["dead", "follower"] = Field("dead", description="end loads fixed in space, or turning with the end")
 
     @model_validator(mode="after")
@@ -447,7 +483,8 @@ class Loads(StrictModel):
     """Distributed loads besides ground friction and muscles."""
 
     gravity: Optional[list[float]] = Field(
-        None, description="body force per unit mass [gx, gy, gz] in units of c²/L (e.g. [0, 0, -9.81 L/c²])")
+        None, description="body force per unit mass [gx, gy, gz] in units of c²/L (e.g. [0, 0, -9.81 L/c²])",
+        json_schema_extra={"unit": "m/s^2"})
 
     @model_validator(mode="after")
     def _check(self) -> "Loads":
@@ -462,7 +499,8 @@ class Numerics(StrictModel):
                                                     "needs at least 3, an actuated body 3 cells per wave)")
     dt: float = Field(0.005, gt=0, le=10.0, description="time step, units of L/c (the default suits unforced "
                                                          "reference cases; forced runs need T/8 or finer, and the "
-                                                         "demo scenes use T/50 from the convergence study)")
+                                                         "demo scenes use T/50 from the convergence study)",
+                      json_schema_extra={"unit": "s"})
     scheme: Literal["backward_euler", "bdf2"] = Field("bdf2", description="time scheme (see fem_rod.time_schemes)")
     newton_tol: float = Field(1e-9, gt=0, le=1e-2, description="Newton tolerance on the scaled full (undamped) "
                                                                 "Newton step, per unknown class")
@@ -475,8 +513,10 @@ class Numerics(StrictModel):
     adaptive: bool = Field(False, description="adapt the time step to numerics.step_tol (dt is the first step)")
     step_tol: float = Field(1e-2, gt=0, le=1.0, description="adaptive: largest scaled change of a step from its "
                                                              "predictor (the local error proxy)")
-    dt_min: float = Field(1e-7, gt=0, le=1.0, description="adaptive: smallest step before the run fails")
-    dt_max: Optional[float] = Field(None, gt=0, le=10.0, description="adaptive: largest step (default 4 dt)")
+    dt_min: float = Field(1e-7, gt=0, le=1.0, description="adaptive: smallest step before the run fails",
+                          json_schema_extra={"unit": "s"})
+    dt_max: Optional[float] = Field(None, gt=0, le=10.0, description="adaptive: largest step (default 4 dt)",
+                                    json_schema_extra={"unit": "s"})
     fem_elements: Literal["P1-DG0", "P2-DG1"] = Field(
         "P1-DG0", description="FEM element family: degree of position, angle and moment - force (MODEL.md §8)")
     linear_solver: Literal["petsc", "mumps"] = Field(

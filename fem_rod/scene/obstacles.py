@@ -49,8 +49,8 @@ def _finite_vector(value, name: str, sizes=(2,)) -> None:
 class Peg(_Strict):
     """A vertical cylinder (a disc in a planar scene) of centre [x, y] and radius R."""
 
-    center: list[float] = Field(description="centre [x, y], in L")
-    radius: float = Field(gt=0, le=1e3, description="peg radius, in L")
+    center: list[float] = Field(description="centre [x, y], in L", json_schema_extra={"unit": "m"})
+    radius: float = Field(gt=0, le=1e3, description="peg radius, in L", json_schema_extra={"unit": "m"})
     friction: Optional[float] = Field(None, ge=0, le=100.0, description="Coulomb coefficient μ at this peg "
                                                                         "(default: obstacles.friction)")
 
@@ -65,15 +65,17 @@ class Lattice(_Strict):
 
     kind: Literal["square", "hex"] = Field("square", description="square: o + a(i, j); hex: o + a(i + j/2, j√3/2) "
                                                                "(e1, e2 the two lattice vectors)")
-    spacing: float = Field(gt=0, le=1e3, description="distance a between neighbouring centres, in L")
-    radius: float = Field(gt=0, le=1e3, description="peg radius, in L")
-    offset: list[float] = Field(default_factory=lambda: [0.0, 0.0], description="a lattice point o [x, y], in L")
+    spacing: float = Field(gt=0, le=1e3, description="distance a between neighbouring centres, in L",
+                           json_schema_extra={"unit": "m"})
+    radius: float = Field(gt=0, le=1e3, description="peg radius, in L", json_schema_extra={"unit": "m"})
+    offset: list[float] = Field(default_factory=lambda: [0.0, 0.0], description="a lattice point o [x, y], in L",
+                                json_schema_extra={"unit": "m"})
     cell_offset: list[float] = Field(default_factory=lambda: [0.0, 0.0],
                                      description="[u, v]: shifts the lattice by u e1 + v e2 (in lattice vectors, "
                                                  "so the shift scales with the spacing; [0, 0.5] puts the x axis "
                                                  "midway between two rows)")
     region: list[list[float]] = Field(description="[[x0, y0], [x1, y1]]: the rectangle the centres fill, in L "
-                                                    "(y0 = y1: one row)")
+                                                    "(y0 = y1: one row)", json_schema_extra={"unit": "m"})
     friction: Optional[float] = Field(None, ge=0, le=100.0, description="Coulomb coefficient μ at these pegs "
                                                                         "(default: obstacles.friction)")
 
@@ -125,7 +127,8 @@ class Lattice(_Strict):
 class Wall(_Strict):
     """A half-space: the solid lies behind the plane through ``point`` with unit ``normal`` (towards the free side)."""
 
-    point: list[float] = Field(description="a point of the wall's face [x, y] or [x, y, z], in L")
+    point: list[float] = Field(description="a point of the wall's face [x, y] or [x, y, z], in L",
+                               json_schema_extra={"unit": "m"})
     normal: list[float] = Field(description="normal [nx, ny] or [nx, ny, nz] pointing into the free side "
                                             "(normalised on loading)")
     friction: Optional[float] = Field(None, ge=0, le=100.0, description="Coulomb coefficient μ at this wall "
@@ -154,14 +157,17 @@ class Obstacles(_Strict):
     """Rigid obstacles and the smooth penalty contact with the rod's tube (docs/obstacles.md §2–§3)."""
 
     stiffness: float = Field(1e5, gt=0, le=1e12, description="contact stiffness k~ = k L²/(m c²): force per "
-                                                             "length per unit penetration")
+                                                             "length per unit penetration",
+                             json_schema_extra={"unit": "N/m^2"})
     damping: float = Field(0.0, ge=0, le=1e9, description="contact damping c~ = c_o L/(m c): dashpot force per "
-                                                          "length per unit approach speed")
-    smoothing: float = Field(1e-4, gt=0, le=0.1, description="smoothing length δ of the penalty, in L")
+                                                          "length per unit approach speed",
+                           json_schema_extra={"unit": "N s/m^2"})
+    smoothing: float = Field(1e-4, gt=0, le=0.1, description="smoothing length δ of the penalty, in L",
+                             json_schema_extra={"unit": "m"})
     friction: float = Field(0.0, ge=0, le=100.0, description="Coulomb coefficient μ at the contacts (obstacles "
                                                              "may give their own)")
     contact_eps_v: float = Field(1e-3, gt=0, le=10.0, description="regularisation speed ε_o of the contact "
-                                                                  "friction, in c")
+                                                                  "friction, in c", json_schema_extra={"unit": "m/s"})
     pegs: list[Peg] = Field(default_factory=list, description="single pegs")
     lattices: list[Lattice] = Field(default_factory=list, description="peg lattices")
     walls: list[Wall] = Field(default_factory=list, description="walls (half-spaces)")
