@@ -1,4 +1,4 @@
-"""SI scene files with an ``[environment]`` (fem_rod/scene/environment_units.py): each SI quantity
+"""SI scene files with an ``[environment]`` (fem_rod/scene/units.py): each SI quantity
 becomes its dimensionless group, so an SI scene equals its dimensionless twin; errors quote the SI
 value and unit the user wrote."""
 from __future__ import annotations

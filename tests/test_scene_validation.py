@@ -226,8 +226,8 @@ def test_si_initial_state_takes_every_field_of_the_dimensionless_one():
     assert initial.mode_direction == [0.0, 0.0, 1.0] and initial.twist_mode == 1
     assert initial.spin == pytest.approx(1.0 * 0.5 / 0.25) and initial.twist_velocity == pytest.approx(3.0 * 0.5 / 0.25)
     assert initial.mode_velocity == pytest.approx(0.05 / 0.25)
-    from fem_rod.scene.units import InitialSI
-    assert set(InitialSI.model_fields) == set(type(initial).model_fields)   # nothing an SI scene cannot say
+    from fem_rod.scene.units import si_keys
+    assert set(si_keys(type(initial))) == set(type(initial).model_fields)   # nothing an SI scene cannot say
 
 
 def test_set_none_removes_a_key_or_a_section():

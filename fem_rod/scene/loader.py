@@ -30,7 +30,7 @@ from pydantic import BaseModel, ValidationError
 
 from fem_rod.scene.errors import SceneError, suggest as _suggest
 from fem_rod.scene.model import Scene
-from fem_rod.scene.units import SI_UNITS, SceneSI, si_equivalent, si_to_dimensionless
+from fem_rod.scene.units import MISSING, SIFile, SIKeys, scene_path, si_keys, unknown_keys
 
 # ``--set`` names of the dimensionless groups (MODEL.md §1) and numerics.
 GROUP_ALIASES: dict[str, tuple[str, ...]] = {
@@ -58,9 +58,6 @@ GROUP_ALIASES: dict[str, tuple[str, ...]] = {
     "peg_spacing": ("environment", "obstacles", "lattices", "*", "spacing"),
     "peg_radius": ("environment", "obstacles", "lattices", "*", "radius"),
 }
-# SI file keys that hold a dimensionless field under another name (two overrides of one quantity clash).
-SI_KEY_OF_GROUP = {("ground", "mu_n"): ("ground", "kappa2"), ("ground", "mu_t"): ("ground", "kappa1"),
-                   ("ground", "mu_f"): ("ground", "kappa1_forward"), ("ground", "mu_b"): ("ground", "kappa1_backward")}
 # Sections a scene file must have (the rest default: no ground, no muscles, free ends, ...).
 REQUIRED_SECTIONS = ("body",)
 UNSET_TEXT = "none"
@@ -175,7 +172,7 @@ def override_target(name: str, units: str = "dimensionless") -> Optional[tuple[s
         return GROUP_ALIASES[name]
     if "." in name or name in TOP_LEVEL_NAMES:
         keys = tuple(name.split("."))
-        return SI_KEY_OF_GROUP.get(keys, keys) if units == "SI" else keys
+        return scene_path(keys) if units == "SI" else keys   # an SI key may name its field otherwise (mu_n)
     return None
 
 
@@ -233,11 +230,10 @@ def _set_nested(target: dict, keys: tuple[str, ...], value: Any, create_sections
 
 def _removal_problems(removed: list[tuple[str, ...]], units: str) -> list[str]:
     """``--set KEY=none`` of a key that the file's model does not know is a typo, not a no-op."""
-    model = SceneSI if units == "SI" else Scene
     problems = []
     for keys in removed:
-        parent = _model_at(model, keys[:-1]) if len(keys) > 1 else model
-        allowed = list(parent.model_fields) if parent is not None else []
+        parent = _model_at(Scene, scene_path(keys[:-1]) if units == "SI" else keys[:-1]) if len(keys) > 1 else Scene
+        allowed = [] if parent is None else si_keys(parent) if units == "SI" else list(parent.model_fields)
         if keys[-1] not in allowed:
             where = ".".join(keys[:-1]) or "the top level"
             problems.append(f"--set {'.'.join(keys)}=none: unknown key {keys[-1]!r} in [{where}]"
@@ -245,18 +241,25 @@ def _removal_problems(removed: list[tuple[str, ...]], units: str) -> list[str]:
     return problems
 
 
-def _canonical_dict(raw: dict, label: str) -> tuple[dict, Optional[SceneSI]]:
-    """(the dimensionless scene as a dict, the validated SI file or None)."""
+def _canonical_dict(raw: dict, label: str) -> tuple[dict, Optional[SIFile]]:
+    """(the dimensionless scene as a dict, the SI file or None)."""
     units = raw.pop("units", "dimensionless")
     if units == "dimensionless":
         return raw, None
     if units == "SI":
-        si = _validate(SceneSI, {**raw, "units": "SI"}, label)
-        return si_to_dimensionless(si), si
+        unknown = [_unknown_key(loc, allowed) for loc, allowed in unknown_keys(raw)]
+        try:
+            keys = _validate(SIKeys, raw, label)   # the keys that give the scales, in SI units
+        except SceneError as exc:
+            raise SceneError(unknown + exc.problems, label) from None
+        if unknown:
+            raise SceneError(unknown, label)
+        si = SIFile(raw, keys)
+        return si.scene, si
     raise SceneError([f"units = {units!r}: allowed values are 'SI' or 'dimensionless'"], label)
 
 
-def _validate(model: type[BaseModel], data: dict, label: str, si: Optional[SceneSI] = None,
+def _validate(model: type[BaseModel], data: dict, label: str, si: Optional[SIFile] = None,
               by_group: frozenset | set = frozenset()):
     """``model`` from ``data``; the errors of an SI scene's dimensionless form are told in SI units
     (except for fields that a dimensionless group override set, ``by_group``)."""
@@ -266,33 +269,33 @@ def _validate(model: type[BaseModel], data: dict, label: str, si: Optional[Scene
         lines = []
         for err in exc.errors():
             loc = tuple(str(p) for p in err["loc"])
-            told = None if si is None or loc[:2] in by_group or loc[:1] in by_group else _explain_si(err, si)
-            lines.append(told or _explain(model, err))
+            if si is None or loc[:2] in by_group or loc[:1] in by_group:
+                lines.append(_explain(model, err))
+            else:   # in the file's units; a field without a unit (or a section) quotes what the file holds there
+                written = si.written(loc)
+                told = _explain_si(err, si) or _explain(model, err if written is MISSING else {**err, "input": written})
+                lines.append(told)
         raise SceneError(lines, label) from None
 
 
-def _explain_si(err: Mapping[str, Any], si: SceneSI) -> Optional[str]:
+def _explain_si(err: Mapping[str, Any], si: SIFile) -> Optional[str]:
     """The error of a field of the dimensionless scene, told as the SI key, value and unit the user wrote."""
     loc = tuple(str(p) for p in err["loc"])
-    # an [environment] field: its whole path; 4: a field of an [[actuation.components]] entry
-    for length in ((len(loc),) if loc[:1] == ("environment",) else (4, 3, 2)):
-        mapped = si_equivalent(loc[:length], si) if len(loc) >= length else None
-        if mapped is not None:
-            break
+    mapped = si.equivalent(loc)
     if mapped is None:
         return None
     si_loc, factor, unit = mapped
-    suffix = loc[len(si_loc):]
-    user = _lookup(si.model_dump(exclude_unset=True), si_loc)
+    suffix = loc[len(si_loc):]   # list items of the field
+    user = si.written(si_loc + suffix)
     unit_text = f" {unit}" if unit else ""
     where = ".".join(si_loc + suffix)
     given = err.get("input")
-    if user is _MISSING:
+    if user is MISSING:
         shown = f"{_scaled(given, factor)}{unit_text} (the default)"
     else:
         shown = f"{user!r}{unit_text}"
     canonical = ".".join(loc)
-    low, high = _bounds(Scene, _field_path(loc))
+    low, high = _bounds(Scene, loc[:len(si_loc)])
     if err["type"] in ("greater_than", "greater_than_equal") and low is not None:
         message = f"must be {low[0]} {low[1] * factor:.4g}{unit_text}"
     elif err["type"] in ("less_than", "less_than_equal") and high is not None:
@@ -310,32 +313,6 @@ def _explain_si(err: Mapping[str, Any], si: SceneSI) -> Optional[str]:
     return f"{where} = {shown}: {message}{allowed}"
 
 
-_MISSING = object()
-
-
-def _field_path(loc: tuple[str, ...]) -> tuple[str, ...]:
-    """The path of a field's model: ends and actuation sub-tables are three deep (list indices dropped)."""
-    if loc[0] == "ends":
-        return loc[:3]
-    if loc[0] == "environment":   # its whole path, list indices dropped
-        return tuple(part for part in loc if not part.isdigit())
-    if loc[0] == "actuation" and len(loc) > 2 and loc[1] in ("components", "controller"):
-        return tuple(part for part in loc if not part.isdigit())[:3]
-    return loc[:2]
-
-
-def _lookup(table: Mapping[str, Any], keys: tuple[str, ...]):
-    node: Any = table
-    for key in keys:
-        if isinstance(node, list) and key.isdigit() and int(key) < len(node):   # a list item (components, environment)
-            node = node[int(key)]
-            continue
-        if not isinstance(node, Mapping) or key not in node:
-            return _MISSING
-        node = node[key]
-    return node
-
-
 def _scaled(value: Any, factor: float) -> str:
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return f"{value * factor:.6g}"
@@ -345,14 +322,10 @@ def _scaled(value: Any, factor: float) -> str:
 
 
 def _si_unit(loc: tuple[str, ...]) -> str:
-    """The unit of an SI file's key (components and the controller: docs/actuation.md §9)."""
-    from fem_rod.scene.actuation_units import CONTROLLER_KEYS, CONTROLLER_UNITS
-
-    if loc[:2] == ("actuation", "controller") and len(loc) == 3 and loc[2] in CONTROLLER_KEYS:
-        return CONTROLLER_UNITS[CONTROLLER_KEYS[loc[2]]]
-    if loc[:2] == ("actuation", "components") and len(loc) == 4 and loc[3] == "speed":
-        return "m/s"
-    return SI_UNITS.get(loc[:2], "")
+    """The unit of a key of :class:`SIKeys` (its field's metadata)."""
+    parent = _model_at(SIKeys, loc[:-1]) if loc else None
+    info = parent.model_fields.get(loc[-1]) if parent is not None else None
+    return (info.json_schema_extra or {}).get("unit", "") if info is not None else ""
 
 
 def _explain(model: type[BaseModel], err: Mapping[str, Any]) -> str:
@@ -362,13 +335,10 @@ def _explain(model: type[BaseModel], err: Mapping[str, Any]) -> str:
     given = err.get("input")
     if kind == "extra_forbidden":
         parent = _model_at(model, loc[:-1])
-        allowed = list(parent.model_fields) if parent is not None else []
-        hint = _suggest(loc[-1], allowed)
-        section = ".".join(loc[:-1]) or "the top level"
-        return f"unknown key {loc[-1]!r} in [{section}]{hint}; allowed keys: {', '.join(allowed)}"
+        return _unknown_key(loc, list(parent.model_fields) if parent is not None else [])
     if kind == "missing":
         return f"{where}: required value is missing"
-    unit = _si_unit(loc) if model is SceneSI else ""
+    unit = _si_unit(loc) if model is SIKeys else ""
     bounds = _bounds_text(model, loc)
     if unit and bounds.endswith(")"):
         bounds = f"{bounds[:-1]} {unit})"
@@ -381,6 +351,12 @@ def _explain(model: type[BaseModel], err: Mapping[str, Any]) -> str:
     if message.startswith("Value error, "):
         message = message[len("Value error, "):]
     return f"{where}{shown}: {message}{bounds}"
+
+
+def _unknown_key(loc: tuple[str, ...], allowed: list[str]) -> str:
+    """The line for a key ``loc`` that its section does not have, with the ``allowed`` keys."""
+    section = ".".join(loc[:-1]) or "the top level"
+    return f"unknown key {loc[-1]!r} in [{section}]{_suggest(loc[-1], allowed)}; allowed keys: {', '.join(allowed)}"
 
 
 def _model_at(model: type[BaseModel], loc: tuple[str, ...]):

@@ -1,289 +1,311 @@
-"""SI scene files and their dimensionless groups (MODEL.md §1).
+"""SI scene files: converting them into the dimensionless scene, and the scene back into SI values.
 
-An SI scene file (``units = "SI"``) is validated against the models below and
-converted into the dimensionless :class:`~fem_rod.scene.model.Scene` with the
-scales ``L`` (body length), ``m`` (mass per length) and ``c`` (torque-wave
-speed, or ``scales.speed`` when nothing is actuated, else the bending speed
-``sqrt(EI/(m L²))``):
+An SI file (``units = "SI"``) holds the sections and keys of the dimensionless scene
+(:mod:`fem_rod.scene.model`, :mod:`fem_rod.scene.environment`, :mod:`fem_rod.scene.obstacles`)
+with values in SI units. Every field that has a unit says so in its metadata,
+``json_schema_extra={"unit": "N m^2"}``, and ``"si_key"`` where the SI file names it otherwise
+(``ground.mu_n`` for ``kappa2``). :class:`SIFile` walks the models and divides each such value by
+its scale, the SI value of one dimensionless unit (:func:`unit_scales`), made of
 
-    α~ = α c/L,  EI~ = EI/(m L² c²),  Q~ = Q_amp/(m c²),  κ1 = μ_τ/μ_n,
-    κ2 = g L μ_n/c²,  EA~ = EA/(m c²),  GJ~ = GJ/(m L² c²),  ε_v~ = ε_v/c,
-    I~ = ρI/(m L²),  J~ = ρJ/(m L²),  Ω0~ = Ω0 L,  Δt~ = Δt c/L.
+* ``L = body.length``, ``m = body.mass_per_length`` and ``g = ground.g`` (default 9.81 m/s²);
+* ``c = actuation.wave_speed``, else the first wave component's ``speed``, else ``scales.speed``,
+  else the bending speed ``sqrt(EI/(m L²))``.
 
-Defaults: a value an SI file leaves out takes the *dimensionless* default
-(``EA~ = 1e4``, ``Δt~ = 0.005``, ...), so an SI scene and its dimensionless twin
-agree; ``fem-rod describe`` marks such values. A validation error is reported in
-the units of the file: :func:`si_equivalent` maps a field of the dimensionless
-scene back to the SI key the user wrote, with its conversion factor and unit.
+Three units are not symbols: ``friction``, a coefficient μ_n whose group is ``κ2 = g L μ_n/c²``;
+``per mu_n``, a coefficient over the ground's μ_n (``κ1 = μ_t/μ_n``); ``mode``, the unit of the
+actuation's mode (N m/m, N m or 1/m). An actuation table says ``units`` in the mode's SI unit or
+``"1"``, and ``time_units`` in ``"s"`` or ``"periods"``. The keys that only an SI file has, and the
+rules only it obeys, are :class:`SIKeys`.
+
+A value the file leaves out takes the dimensionless default, but for ``ground.eps_v`` (1e-3 m/s,
+:data:`SI_DEFAULTS`). :meth:`SIFile.equivalent` maps a field of the dimensionless scene back to the
+file's key, factor and unit, so that a validation error quotes the value and unit the user wrote;
+:func:`physical_values` is a scene in SI units.
 """
 from __future__ import annotations
 
 import math
-from typing import Literal, Optional
+from functools import cache
+from typing import Any, Literal, Optional
 
-from pydantic import Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from fem_rod.scene.environment_units import environment_si_equivalent, environment_to_dimensionless
-from fem_rod.scene.model import (Actuation, Body, Ends, Ground, InitialState, Loads, Numerics, Run,
-                                 Scales, Scene, StrictModel)
-from fem_rod.scene.actuation_units import (ComponentSI, ControllerSI, actuation_si_equivalent, actuation_speed,
-                                           amplitude_scale, composed_actuation_to_dimensionless)
+from fem_rod.scene.model import Actuation, ActuationComponent, ActuationMode, ActuationTable, Body, Ground, Scales, Scene
 
-
-class BodySI(StrictModel):
-    length: float = Field(gt=0, le=1e4, description="body length L, m")
-    mass_per_length: float = Field(gt=0, le=1e6, description="mass per unstretched length m, kg/m")
-    EI: float = Field(gt=0, le=1e12, description="bending stiffness, N m²")
-    EA: Optional[float] = Field(None, gt=0, le=1e15, description="axial stiffness, N (default EA~ = 1e4, "
-                                                                 "i.e. 1e4 m c²)")
-    inextensible: bool = False
-    GJ: Optional[float] = Field(None, gt=0, le=1e12, description="torsional stiffness, N m²")
-    alpha: float = Field(0.0, ge=0, le=1e6, description="Kelvin–Voigt damping time of bending, s")
-    alpha_axial: float = Field(0.0, ge=0, le=1e6, description="Kelvin–Voigt damping time of the axial strain, s")
-    moment_balance: Literal["tjavaras", "kirchhoff"] = "tjavaras"
-    radius: Optional[float] = Field(None, gt=0, le=1e3, description="cross-section radius, m (drawing only)")
-    natural_curvature: Optional[list[float]] = Field(
-        None, description="stress-free Darboux vector [Ω_τ, Ω_n, Ω_b], 1/m (planar scenes: Ω_b only)")
-    rotary_inertia: Optional[float] = Field(
-        None, gt=0, le=1e9, description="3D: polar rotary inertia per unit length ρJ about τ, kg m")
-    bending_inertia: float = Field(
-        0.0, ge=0, le=1e9, description="rotary inertia of the sections about n and b per unit length ρI, kg m "
-                                       "(a Rayleigh rod; FEM solvers only)")
+MODE_UNITS = {"torque": "N m/m", "active_moment": "N m", "curvature": "1/m", "damped_curvature": "1/m"}
+COEFFICIENTS = ("friction", "per mu_n")   # units of friction coefficients: shown without a symbol
+# Keys that only an SI file has: they give the scales, and "units" says the file is SI.
+SI_ONLY = {Scene: ("units",), Body: ("length", "mass_per_length"), Ground: ("g",), Actuation: ("wave_speed",)}
+# Fields that the conversion sets: an SI file does not write them.
+DERIVED = {Scales: ("length", "mass_per_length", "gravity", "units"), ActuationTable: ("time_factor",)}
+# The one default of an SI file that is not the scene's: a ground's eps_v is 1e-3 m/s (not 1e-3 c).
+SI_DEFAULTS = {("ground", "eps_v"): 1e-3}
+MISSING = object()
 
 
-class GroundSI(StrictModel):
-    mu_n: float = Field(gt=0, le=1e3, description="normal (lateral) friction coefficient")
-    mu_t: Optional[float] = Field(None, ge=0, le=1e3, description="tangential friction coefficient")
-    mu_f: Optional[float] = Field(None, ge=0, le=1e3, description="forward (towards the head) coefficient")
-    mu_b: Optional[float] = Field(None, ge=0, le=1e3, description="backward (towards the tail) coefficient")
-    g: float = Field(9.81, gt=0, le=1e3, description="gravity, m/s²")
-    eps_v: float = Field(1e-3, gt=0, le=1e3, description="friction regularisation speed, m/s")
+def unit_scales(scales: Scales, mu_n: float = 1.0) -> dict[str, float]:
+    """The SI value of one dimensionless unit of each unit a field may have (``mu_n``: the ground's)."""
+    L, m, c, g = scales.length, scales.mass_per_length, scales.speed, scales.gravity
+    return {"m": L, "1/m": 1.0 / L, "s": L / c, "Hz": c / L, "rad/s": c / L, "m/s": c, "m/s^2": c ** 2 / L,
+            "degrees": 1.0, "N": m * c ** 2, "N m/m": m * c ** 2, "N m": m * L * c ** 2,
+            "N m^2": m * L ** 2 * c ** 2, "kg m": m * L ** 2, "N/m^2": m * c ** 2 / L ** 2, "N s/m^2": m * c / L,
+            "Pa s": m * c / L, "friction": c ** 2 / (g * L), "per mu_n": mu_n}
 
 
-class ActuationSI(StrictModel):
-    mode: Literal["torque", "active_moment", "curvature", "damped_curvature"] = "torque"
-    amplitude: Optional[float] = Field(None, ge=0, le=1e9, description="N m/m (torque), N m (active moment) or 1/m "
-                                                                       "(curvature)")
-    wave_speed: Optional[float] = Field(None, gt=0, le=1e4, description="wave speed c, m/s (with components: "
-                                                                        "default the first wave's speed)")
-    n_w: float = Field(1.0, gt=0, le=100.0)
-    phase: float = Field(0.0, ge=-1e3, le=1e3)
-    direction: Literal["tail_to_head", "head_to_tail"] = "tail_to_head"
-    envelope: Optional[list[list[float]]] = None
-    ramp_periods: float = Field(0.0, ge=0, le=1e4)
-    out_of_plane: float = Field(0.0, ge=-1e3, le=1e3)
-    # Composed actuation in SI units (fem_rod/scene/actuation_units.py, docs/actuation.md §9).
+class _Keys(BaseModel):
+    """A section's keys that only an SI file has; its other keys are the scene's and left to it."""
+
+    model_config = ConfigDict(extra="ignore", strict=True, allow_inf_nan=False)
+
+
+class BodySI(_Keys):
+    length: float = Field(gt=0, le=1e4, description="body length L", json_schema_extra={"unit": "m"})
+    mass_per_length: float = Field(gt=0, le=1e6, description="mass per unstretched length m",
+                                   json_schema_extra={"unit": "kg/m"})
+    EI: float = Field(gt=0, le=1e12, description="required: c is the bending speed when nothing is actuated",
+                      json_schema_extra={"unit": "N m^2"})
+
+
+class GroundSI(_Keys):
+    mu_n: float = Field(gt=0, le=1e3, description="normal friction coefficient (required: mu_t, mu_f, mu_b are "
+                                                   "ratios to it)")
+    g: float = Field(9.81, gt=0, le=1e3, description="gravity", json_schema_extra={"unit": "m/s^2"})
+
+
+class TableSI(_Keys):
+    units: Literal["N m/m", "N m", "1/m", "1"] = Field(
+        description="unit of the values: the component's mode's SI unit, or '1' (a shape; the amplitude has the unit)")
+    time_units: Literal["s", "periods"] = Field(description="unit of the table's t: seconds or forcing periods")
+
+
+class ComponentSI(_Keys):
+    shape: str = "wave"
+    mode: ActuationMode = "torque"
+    amplitude: Optional[float] = None
+    speed: Optional[float] = Field(None, ge=0, le=1e6, description="wave speed along the body (the first wave's is c "
+                                                                   "without actuation.wave_speed)",
+                                   json_schema_extra={"unit": "m/s"})
+    table: Optional[TableSI] = None
+
+    @model_validator(mode="after")
+    def _amplitude_and_table_unit(self) -> "ComponentSI":
+        unit = MODE_UNITS[self.mode]
+        if self.amplitude is None and (self.table is None or self.table.units == "1"):
+            raise ValueError(f"amplitude: required, in the mode's unit ({unit}), for a {self.shape}"
+                             + (" whose table is a shape (units = '1')" if self.table else ""))
+        if self.table is not None and self.table.units not in ("1", unit):
+            raise ValueError(f"table.units = {self.table.units!r} does not fit mode = {self.mode!r}: give "
+                             f"{unit!r} (the mode's unit) or '1' (a shape)")
+        return self
+
+
+class ControllerSI(_Keys):
+    amplitude: float = Field(description="activation of a switched unit, in the mode's unit")
+
+
+class ActuationSI(_Keys):
+    amplitude: Optional[float] = None
+    wave_speed: Optional[float] = Field(None, gt=0, le=1e4, description="wave speed c (with components: default the "
+                                                                        "first wave's speed)",
+                                        json_schema_extra={"unit": "m/s"})
     components: Optional[list[ComponentSI]] = None
     controller: Optional[ControllerSI] = None
 
     @model_validator(mode="after")
-    def _single_or_composed(self) -> "ActuationSI":
-        composed = self.components is not None or self.controller is not None
-        if not composed and self.amplitude is None:
-            raise ValueError("amplitude: required for the single wave (or give [[actuation.components]])")
-        if not composed and self.wave_speed is None:
-            raise ValueError("wave_speed: required for the single wave, m/s")
-        clash = [name for name in ("mode", "amplitude", "phase", "envelope", "ramp_periods", "out_of_plane")
-                 if composed and name in self.model_fields_set]
-        if clash:
-            raise ValueError(f"actuation: {', '.join(clash)} belong to the single wave; with "
-                             f"[[actuation.components]] or [actuation.controller] give them per component")
+    def _single_wave(self) -> "ActuationSI":
+        if self.components is None and self.controller is None:
+            if self.amplitude is None:
+                raise ValueError("amplitude: required for the single wave (or give [[actuation.components]])")
+            if self.wave_speed is None:
+                raise ValueError("wave_speed: required for the single wave, m/s")
         return self
 
 
-class InitialSI(StrictModel):
-    heading: float = Field(0.0, ge=-360, le=360, description="degrees")
-    velocity: list[float] = Field(default_factory=lambda: [0.0, 0.0], description="m/s")
-    spin: float = Field(0.0, ge=-1e6, le=1e6, description="rad/s")
-    mode: int = Field(0, ge=0, le=3)
-    mode_velocity: float = Field(0.0, ge=-1e6, le=1e6, description="m/s")
-    # Dimensionless already (a choice, directions, a mode number) or an angular rate; see InitialState.
-    shape: Literal["straight", "natural"] = "straight"
-    spin_axis: Optional[list[float]] = None
-    mode_direction: Optional[list[float]] = None
-    twist_mode: int = Field(0, ge=0, le=3)
-    twist_velocity: float = Field(0.0, ge=-1e6, le=1e6, description="rad/s")
+class ScalesSI(_Keys):
+    speed: Optional[float] = Field(None, gt=0, le=1e6, description="reference speed when nothing is actuated",
+                                   json_schema_extra={"unit": "m/s"})
 
 
-class NumericsSI(Numerics):
-    dt: Optional[float] = Field(None, gt=0, le=1e4, description="time step, s (default Δt~ = 0.005 L/c)")
-    dt_min: Optional[float] = Field(None, gt=0, le=1e4, description="adaptive: smallest step, s "
-                                                                    "(default 1e-7 L/c)")
-    dt_max: Optional[float] = Field(None, gt=0, le=1e4, description="adaptive: largest step, s (default 4 dt)")
+class SIKeys(_Keys):
+    """The keys of an SI file that give its scales, and the rules that only an SI file obeys."""
 
-
-class ScalesSI(StrictModel):
-    speed: Optional[float] = Field(None, gt=0, le=1e6, description="reference speed when nothing is actuated, m/s")
-
-
-class SceneSI(StrictModel):
-    units: Literal["SI"]
-    name: str = "scene"
-    description: str = ""
-    dim: Literal[2, 3] = 2
     body: BodySI
     ground: Optional[GroundSI] = None
     actuation: Optional[ActuationSI] = None
-    initial: InitialSI = Field(default_factory=InitialSI)
-    ends: Ends = Field(default_factory=Ends)
-    loads: Loads = Field(default_factory=Loads)
-    numerics: NumericsSI = Field(default_factory=NumericsSI)
-    run: Run = Field(default_factory=Run)
     scales: ScalesSI = Field(default_factory=ScalesSI)
-    environment: Optional[dict] = Field(None, description="the [environment] table in SI units "
-                                                          "(fem_rod/scene/environment_units.py)")
 
 
-def si_to_dimensionless(si: SceneSI) -> dict:
-    """The canonical (dimensionless) scene as a plain dict, ready for :class:`Scene`."""
-    b = si.body
-    L, m = b.length, b.mass_per_length
-    c = _speed(si)
-    g = si.ground.g if si.ground is not None else 9.81
-    stiffness = m * L ** 2 * c ** 2
-    out: dict = {
-        "name": si.name, "description": si.description, "dim": si.dim,
-        "body": {
-            "EI": b.EI / stiffness, "inextensible": b.inextensible,
-            "alpha": b.alpha * c / L, "alpha_axial": b.alpha_axial * c / L,
-            "moment_balance": b.moment_balance, "bending_inertia": b.bending_inertia / (m * L ** 2),
-        },
-        "initial": {
-            "heading": si.initial.heading, "velocity": [v / c for v in si.initial.velocity],
-            "spin": si.initial.spin * L / c, "mode": si.initial.mode,
-            "mode_velocity": si.initial.mode_velocity / c, "shape": si.initial.shape,
-            "spin_axis": si.initial.spin_axis, "mode_direction": si.initial.mode_direction,
-            "twist_mode": si.initial.twist_mode, "twist_velocity": si.initial.twist_velocity * L / c,
-        },
-        "ends": {name: _end_to_dimensionless(getattr(si.ends, name), L, m, c) for name in ("tail", "head")},
-        "loads": {} if si.loads.gravity is None else {"gravity": [g_i * L / c ** 2 for g_i in si.loads.gravity]},
-        "numerics": {key: value if key not in ("dt", "dt_min", "dt_max") else value * c / L
-                     for key, value in si.numerics.model_dump(exclude_none=True).items()},
-        "run": si.run.model_dump(),
-        "scales": {"length": L, "mass_per_length": m, "speed": c, "gravity": g, "units": "SI"},
-    }
-    if b.EA is not None:
-        out["body"]["EA"] = b.EA / (m * c ** 2)
-    if b.GJ is not None:
-        out["body"]["GJ"] = b.GJ / stiffness
-    if b.natural_curvature is not None:
-        out["body"]["natural_curvature"] = [k * L for k in b.natural_curvature]
-    if b.rotary_inertia is not None:
-        out["body"]["rotary_inertia"] = b.rotary_inertia / (m * L ** 2)
-    if b.radius is not None:
-        out["body"]["radius"] = b.radius / L
-    if si.ground is not None:
-        gr = si.ground
-        ground = {"kappa2": g * L * gr.mu_n / c ** 2, "eps_v": gr.eps_v / c}
-        if gr.mu_t is not None:
-            ground["kappa1"] = gr.mu_t / gr.mu_n
-        if gr.mu_f is not None:
-            ground["kappa1_forward"] = gr.mu_f / gr.mu_n
-        if gr.mu_b is not None:
-            ground["kappa1_backward"] = gr.mu_b / gr.mu_n
-        out["ground"] = ground
-    if si.environment is not None:
-        out["environment"] = environment_to_dimensionless(si.environment, L, m, c, g)
-    if si.actuation is not None and (si.actuation.components is not None or si.actuation.controller is not None):
-        out["actuation"] = composed_actuation_to_dimensionless(si.actuation, L, m, c)
-    elif si.actuation is not None:
-        a = si.actuation
-        amplitude_scale = _amplitude_scale(a.mode, L, m, c)[0]
-        out["actuation"] = {
-            "mode": a.mode, "amplitude": a.amplitude / amplitude_scale, "n_w": a.n_w, "phase": a.phase,
-            "direction": a.direction,
-            "envelope": a.envelope, "ramp_periods": a.ramp_periods, "out_of_plane": a.out_of_plane,
-        }
+class SIFile:
+    """An SI scene file: its table as written, its scales and the dimensionless scene (a dict) made from it."""
+
+    def __init__(self, table: dict, keys: SIKeys):
+        self.table = table
+        gravity = keys.ground.g if keys.ground is not None else 9.81
+        self.scales = Scales(length=keys.body.length, mass_per_length=keys.body.mass_per_length, speed=_speed(keys),
+                             gravity=gravity, units="SI")
+        self.factors = unit_scales(self.scales, keys.ground.mu_n if keys.ground is not None else 1.0)
+        for (name, key), value in SI_DEFAULTS.items():
+            section = table.get(name)
+            if isinstance(section, dict) and key not in section:
+                table = {**table, name: {**section, key: value}}
+        self.scene = _to_scene(Scene, table, (), [], self.factors)
+        self.scene["scales"] = self.scales.model_dump()
+
+    def written(self, loc: tuple[str, ...]) -> Any:
+        """The value at the file's key ``loc`` (list items by index), or :data:`MISSING`."""
+        node: Any = self.table
+        for key in loc:
+            if isinstance(node, list) and key.isdigit() and int(key) < len(node):
+                node = node[int(key)]
+            elif isinstance(node, dict) and key in node:
+                node = node[key]
+            else:
+                return MISSING
+        return node
+
+    def equivalent(self, loc: tuple[str, ...]) -> Optional[tuple[tuple[str, ...], float, str]]:
+        """(the file's key, SI value of one dimensionless unit, SI unit) of the field at ``loc`` of the
+        dimensionless scene; the rest of ``loc`` indexes into the field's value. None for a field without a unit."""
+        model, si_loc = Scene, ()
+        for part in loc:
+            if not part.isdigit():
+                info = model.model_fields.get(part) if model not in DERIVED else None
+                if info is None:
+                    return None
+                unit = _meta(info).get("unit")
+                if unit is not None:
+                    section = self.written(si_loc)
+                    found = _unit(unit, section if isinstance(section, dict) else {}, model, self.factors)
+                    return None if found is None else (si_loc + (_meta(info).get("si_key", part),), *found)
+                model = _section_model(info.annotation)
+                if model is None:
+                    return None
+            si_loc += (part,)
+        return None
+
+
+def unknown_keys(table: dict) -> list[tuple[tuple[str, ...], list[str]]]:
+    """(key, the keys allowed there) of each key of an SI file that no section has."""
+    unknown: list = []
+    _to_scene(Scene, table, (), unknown, None)
+    return unknown
+
+
+def si_keys(model: type[BaseModel]) -> list[str]:
+    """The keys that an SI file may give in a section whose dimensionless model is ``model``."""
+    return [*SI_ONLY.get(model, ()), *_si_names(model)]
+
+
+def scene_path(keys: tuple[str, ...]) -> tuple[str, ...]:
+    """The field of the dimensionless scene that an SI file's key sets (``ground.mu_n``: ``ground.kappa2``)."""
+    model, path = Scene, ()
+    for key in keys:
+        if model is not None and not key.isdigit():   # a list index keeps the section
+            key = _si_names(model).get(key, key)
+            info = model.model_fields.get(key)
+            model = _section_model(info.annotation) if info is not None else None
+        path += (key,)
+    return path
+
+
+def _to_scene(model: type[BaseModel], table: dict, loc: tuple[str, ...], unknown: list,
+              factors: Optional[dict[str, float]]) -> dict:
+    """The section ``table`` of an SI file in dimensionless units (``factors`` None: only collect ``unknown``)."""
+    names = _si_names(model)
+    out: dict = {}
+    for key, value in table.items():
+        if key in SI_ONLY.get(model, ()):
+            continue
+        if key not in names:
+            unknown.append((loc + (key,), si_keys(model)))
+            continue
+        name = names[key]
+        info = model.model_fields[name]
+        section, unit = _section_model(info.annotation), _meta(info).get("unit")
+        if section is not None and isinstance(value, dict):
+            out[name] = _to_scene(section, value, loc + (key,), unknown, factors)
+        elif section is not None and isinstance(value, list):
+            out[name] = [_to_scene(section, item, loc + (key, str(i)), unknown, factors) if isinstance(item, dict)
+                         else item for i, item in enumerate(value)]
+        elif unit is not None and factors is not None:
+            found = _unit(unit, table, model, factors)
+            out[name] = value if found is None else _divide(value, found[0])
+        else:
+            out[name] = value   # dimensionless already, or a wrong type that the scene's validation names
+    if factors is not None and model is ActuationTable:
+        out["units"] = "scene"   # the factor of the mode's SI unit went into the component's amplitude
+        if table.get("time_units") == "s":
+            out.update(time_units="time", time_factor=factors["Hz"])   # t in s times c/L is t in L/c
+    if factors is not None and model is ActuationComponent and "amplitude" not in table:
+        found = _unit("mode", table, model, factors)
+        if found is not None and found[1] == "":   # a table in the mode's unit: the amplitude, a factor, is 1
+            out["amplitude"] = 1.0 / found[0]
     return out
 
 
-def _end_to_dimensionless(end, L: float, m: float, c: float) -> dict:
-    """SI end condition (m, m/s, Hz, N, N m) in units of L, c, L/c, m c², m L c²."""
-    out = end.model_dump(exclude_none=True)
-    scale = {"position": L, "velocity": c, "amplitude": L, "force": m * c ** 2, "moment": m * L * c ** 2}
-    for key, unit in scale.items():
-        if key in out:
-            out[key] = [v / unit for v in out[key]]
-    out["frequency"] = end.frequency * L / c
-    return out
+def _unit(unit: str, section: dict, model: type[BaseModel], factors: dict[str, float]) -> Optional[tuple[float, str]]:
+    """(SI value of one dimensionless unit, unit to show) of a field with metadata ``unit`` in a ``section`` of the
+    file; None when ``mode`` names no mode (the scene's validation says so)."""
+    if unit != "mode":
+        return factors[unit], "" if unit in COEFFICIENTS else unit
+    mode = section.get("mode", model.model_fields["mode"].default)
+    unit = MODE_UNITS.get(mode) if isinstance(mode, str) else None
+    if unit is None:
+        return None
+    table = section.get("table")
+    if isinstance(table, dict) and table.get("units") != "1":   # values in the mode's unit: the amplitude is a factor
+        return factors[unit], ""
+    return factors[unit], unit
 
 
-# The unit of each SI file key (for messages: an SI value is quoted with its unit).
-SI_UNITS: dict[tuple[str, ...], str] = {
-    ("body", "length"): "m", ("body", "mass_per_length"): "kg/m", ("body", "EI"): "N m^2", ("body", "EA"): "N",
-    ("body", "GJ"): "N m^2", ("body", "alpha"): "s", ("body", "alpha_axial"): "s", ("body", "radius"): "m",
-    ("body", "natural_curvature"): "1/m", ("body", "rotary_inertia"): "kg m", ("body", "bending_inertia"): "kg m",
-    ("ground", "g"): "m/s^2", ("ground", "eps_v"): "m/s", ("actuation", "wave_speed"): "m/s",
-    ("initial", "heading"): "degrees", ("initial", "velocity"): "m/s", ("initial", "spin"): "rad/s",
-    ("initial", "mode_velocity"): "m/s", ("initial", "twist_velocity"): "rad/s", ("numerics", "dt"): "s", ("numerics", "dt_min"): "s",
-    ("numerics", "dt_max"): "s", ("scales", "speed"): "m/s",
-}
+def _divide(value: Any, scale: float) -> Any:
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, (int, float)):
+        return value / scale
+    if isinstance(value, list):
+        return [_divide(v, scale) for v in value]
+    return value   # a wrong type: the scene's validation names it
 
 
-def si_equivalent(loc: tuple[str, ...], si: SceneSI) -> Optional[tuple[tuple[str, ...], float, str]]:
-    """(SI key, factor, unit) of a field of the dimensionless scene made from ``si``: SI value = factor ×
-    dimensionless value. None for a field that the SI file does not hold under another unit."""
-    b = si.body
-    L, m = b.length, b.mass_per_length
-    c = _speed(si)
-    g = si.ground.g if si.ground is not None else 9.81
-    mu_n = si.ground.mu_n if si.ground is not None else 1.0
-    time, stiffness = L / c, m * L ** 2 * c ** 2
-    table: dict[tuple[str, ...], tuple[tuple[str, ...], float, str]] = {
-        ("body", "EI"): (("body", "EI"), stiffness, "N m^2"),
-        ("body", "EA"): (("body", "EA"), m * c ** 2, "N"),
-        ("body", "GJ"): (("body", "GJ"), stiffness, "N m^2"),
-        ("body", "alpha"): (("body", "alpha"), time, "s"),
-        ("body", "alpha_axial"): (("body", "alpha_axial"), time, "s"),
-        ("body", "radius"): (("body", "radius"), L, "m"),
-        ("body", "natural_curvature"): (("body", "natural_curvature"), 1.0 / L, "1/m"),
-        ("body", "rotary_inertia"): (("body", "rotary_inertia"), m * L ** 2, "kg m"),
-        ("body", "bending_inertia"): (("body", "bending_inertia"), m * L ** 2, "kg m"),
-        ("ground", "kappa2"): (("ground", "mu_n"), c ** 2 / (g * L), ""),
-        ("ground", "kappa1"): (("ground", "mu_t"), mu_n, ""),
-        ("ground", "kappa1_forward"): (("ground", "mu_f"), mu_n, ""),
-        ("ground", "kappa1_backward"): (("ground", "mu_b"), mu_n, ""),
-        ("ground", "eps_v"): (("ground", "eps_v"), c, "m/s"),
-        ("numerics", "dt"): (("numerics", "dt"), time, "s"),
-        ("numerics", "dt_min"): (("numerics", "dt_min"), time, "s"),
-        ("numerics", "dt_max"): (("numerics", "dt_max"), time, "s"),
-        ("initial", "velocity"): (("initial", "velocity"), c, "m/s"),
-        ("initial", "spin"): (("initial", "spin"), c / L, "rad/s"),
-        ("initial", "mode_velocity"): (("initial", "mode_velocity"), c, "m/s"),
-        ("initial", "twist_velocity"): (("initial", "twist_velocity"), c / L, "rad/s"),
-        ("loads", "gravity"): (("loads", "gravity"), c ** 2 / L, "m/s^2"),
-    }
-    if si.actuation is not None and si.actuation.amplitude is not None:
-        scale, unit = _amplitude_scale(si.actuation.mode, L, m, c)
-        table[("actuation", "amplitude")] = (("actuation", "amplitude"), scale, unit)
-    if loc and loc[0] == "environment":
-        return environment_si_equivalent(tuple(loc), L, m, c, g)
-    composed = actuation_si_equivalent(tuple(loc), si.actuation, L, m, c)
-    if composed is not None:
-        return composed
-    if len(loc) == 3 and loc[0] == "ends":
-        end_units = {"position": (L, "m"), "velocity": (c, "m/s"), "amplitude": (L, "m"),
-                     "force": (m * c ** 2, "N"), "moment": (m * L * c ** 2, "N m"), "frequency": (c / L, "Hz")}
-        if loc[2] in end_units:
-            return loc, *end_units[loc[2]]
-    return table.get(tuple(loc))
+def _meta(info) -> dict:
+    return info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
 
 
-def _speed(si: SceneSI) -> float:
-    """The speed scale c: the wave speed, else scales.speed, else the bending speed sqrt(EI/(m L²))."""
-    b = si.body
-    if si.actuation is not None and actuation_speed(si.actuation) is not None:
-        return actuation_speed(si.actuation)
-    if si.scales.speed is not None:
-        return si.scales.speed
+@cache
+def _si_names(model: type[BaseModel]) -> dict[str, str]:
+    """The SI file's key of each field of ``model`` that an SI file writes -> the field's name."""
+    return {_meta(info).get("si_key", name): name for name, info in model.model_fields.items()
+            if name not in DERIVED.get(model, ())}
+
+
+def _section_model(annotation) -> Optional[type[BaseModel]]:
+    """The model of a section field (``Model``, ``Optional[Model]``, ``list[Model]``), else None."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in getattr(annotation, "__args__", ()):
+        found = _section_model(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def _speed(keys: SIKeys) -> float:
+    """c: the wave speed, else the first wave component's speed, else scales.speed, else sqrt(EI/(m L²))."""
+    actuation = keys.actuation
+    if actuation is not None and actuation.wave_speed is not None:
+        return actuation.wave_speed
+    for component in (actuation.components or ()) if actuation is not None else ():
+        if component.shape == "wave" and component.speed:
+            return component.speed
+    if keys.scales.speed is not None:
+        return keys.scales.speed
+    b = keys.body
     return math.sqrt(b.EI / (b.mass_per_length * b.length ** 2))
 
 
-_amplitude_scale = amplitude_scale   # SI per dimensionless amplitude of each mode, and its unit
-
-
 def dimensionless_groups(scene: Scene) -> dict[str, float]:
-    """The groups of MODEL.md §1 for a scene (absent parts are left out)."""
+    """The dimensionless groups of a scene (absent parts are left out)."""
     groups = {"alpha": scene.body.alpha, "EI": scene.body.EI,
               "EA": math.inf if scene.body.inextensible else scene.body.EA,
               "GJ": scene.body.torsion_stiffness}
@@ -304,39 +326,34 @@ def dimensionless_groups(scene: Scene) -> dict[str, float]:
 
 def physical_values(scene: Scene) -> dict[str, tuple[float, str]]:
     """The scene back in SI units (value, unit) from its scales; the keys are the SI file's keys."""
-    s: Scales = scene.scales
-    L, m, c, g = s.length, s.mass_per_length, s.speed, s.gravity
-    b = scene.body
-    values = {
-        "length": (L, "m"), "mass_per_length": (m, "kg/m"), "wave_speed": (c, "m/s"),
-        "EI": (b.EI * m * L ** 2 * c ** 2, "N m^2"),
-        "EA": (math.inf if b.inextensible else b.EA * m * c ** 2, "N"),
-        "GJ": (b.torsion_stiffness * m * L ** 2 * c ** 2, "N m^2"),
-        "alpha": (b.alpha * L / c, "s"),
-        "dt": (scene.numerics.dt * L / c, "s"),
-        "period": (scene.period * L / c, "s"),
-    }
+    s, b, ground = scene.scales, scene.body, scene.ground
+    factors = unit_scales(s, 1.0 if ground is None else ground.kappa2 * unit_scales(s)["friction"])
+    values = {"length": (s.length, "m"), "mass_per_length": (s.mass_per_length, "kg/m"), "wave_speed": (s.speed, "m/s")}
+
+    def put(key: str, value: float, unit: str) -> None:
+        values[key] = (value * factors[unit], "" if unit in COEFFICIENTS else unit)
+
+    put("EI", b.EI, "N m^2")
+    put("EA", math.inf if b.inextensible else b.EA, "N")
+    put("GJ", b.torsion_stiffness, "N m^2")
+    put("alpha", b.alpha, "s")
+    put("dt", scene.numerics.dt, "s")
+    put("period", scene.period, "s")
     if b.alpha_axial > 0:
-        values["alpha_axial"] = (b.alpha_axial * L / c, "s")
+        put("alpha_axial", b.alpha_axial, "s")
     if b.bending_inertia > 0:
-        values["bending_inertia"] = (b.bending_inertia * m * L ** 2, "kg m")
+        put("bending_inertia", b.bending_inertia, "kg m")
     if b.natural_curvature is not None:
-        values["natural_curvature_b"] = (b.natural_curvature[2] / L, "1/m")
-    if scene.ground is not None:
-        mu_n = scene.ground.kappa2 * c ** 2 / (g * L)
-        values["g"] = (g, "m/s^2")
-        values["mu_n"] = (mu_n, "")
-        if scene.ground.kappa1_forward is not None:   # directional: forward and backward coefficients
-            values["mu_f"] = (scene.ground.forward_ratio * mu_n, "")
-            values["mu_b"] = (scene.ground.backward_ratio * mu_n, "")
+        put("natural_curvature_b", b.natural_curvature[2], "1/m")
+    if ground is not None:
+        values["g"] = (s.gravity, "m/s^2")
+        put("mu_n", ground.kappa2, "friction")
+        if ground.kappa1_forward is not None:   # directional: forward and backward coefficients
+            put("mu_f", ground.forward_ratio, "per mu_n")
+            put("mu_b", ground.backward_ratio, "per mu_n")
         else:
-            values["mu_t"] = (scene.ground.forward_ratio * mu_n, "")
-        values["eps_v"] = (scene.ground.eps_v * c, "m/s")
+            put("mu_t", ground.forward_ratio, "per mu_n")
+        put("eps_v", ground.eps_v, "m/s")
     if scene.actuation is not None and scene.actuation.components is None and scene.actuation.controller is None:
-        scale, unit = _amplitude_scale(scene.actuation.mode, L, m, c)
-        values["amplitude"] = (scene.actuation.amplitude * scale, unit)
+        put("amplitude", scene.actuation.amplitude, MODE_UNITS[scene.actuation.mode])
     return values
-
-
-__all__ = ["SceneSI", "si_to_dimensionless", "si_equivalent", "dimensionless_groups", "physical_values",
-           "Body", "Ground", "Actuation", "InitialState", "Numerics", "Run"]
