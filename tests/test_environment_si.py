@@ -121,3 +121,6 @@ def test_si_environment_errors_quote_the_users_value_and_unit():
     assert "environment.height.components.0.wavelength = -1.0 m" in text
     assert "environment.friction_map.patches.0.mu_n = -0.2" in problems(
         {"friction_map": {"patches": [{"x": [0.0, 1.0], "y": [0.0, 1.0], "mu_n": -0.2}]}}, dim=2)
+    # a region's coefficient is mu_n in an SI file: the dimensionless kappa2 there is an unknown key
+    text = problems({"friction_map": {"patches": [{"x": [0.0, 1.0], "y": [0.0, 1.0], "kappa2": 3.0}]}}, dim=2)
+    assert "unknown key 'kappa2' in [environment.friction_map.patches.0]" in text and "mu_n" in text

@@ -256,3 +256,15 @@ def test_si_errors_quote_the_users_value_and_unit():
     assert "numerics.dt = 100.0 s: must be <= 20 s (allowed: 0 < value <= 20 s" in problems(si)
     # a group override is dimensionless, so its error stays dimensionless
     assert "body.EI = -1" in problems(si, ["EI=-1", "dt=0.01"])
+
+
+def test_si_ground_defaults_and_keys():
+    # L = 0.5 m, c = 0.25 m/s: an SI ground without eps_v has 1e-3 m/s (not 1e-3 c), and writes the
+    # coefficients, not the groups; --set of an SI key sets its group (two of one field clash)
+    si = {"units": "SI", "body": {"length": 0.5, "mass_per_length": 2.0, "EI": 1.0},
+          "ground": {"mu_n": 0.5, "g": 8.0}, "actuation": {"amplitude": 1.0, "wave_speed": 0.25}}
+    scene = load_scene(si)
+    assert scene.ground.eps_v == 1e-3 / 0.25 and scene.ground.kappa2 == 8.0 * 0.5 * 0.5 / 0.25 ** 2
+    assert "unknown key 'kappa2' in [ground]" in problems({**si, "ground": {"mu_n": 0.5, "kappa2": 7.8}})
+    assert "both set ground.kappa2" in problems(si, ["kappa2=1", "ground.mu_n=0.2"])
+    assert load_scene(si, ["ground.mu_t=0.25"]).ground.kappa1 == 0.5
