@@ -46,10 +46,7 @@ def explain(model: type[BaseModel], err: Mapping[str, Any], unit: str = "") -> s
     given = err.get("input")
     if kind == "extra_forbidden":
         parent = model_at(model, loc[:-1])
-        allowed = list(parent.model_fields) if parent is not None else []
-        hint = suggest(loc[-1], allowed)
-        section = ".".join(loc[:-1]) or "the top level"
-        return f"unknown key {loc[-1]!r} in [{section}]{hint}; allowed keys: {', '.join(allowed)}"
+        return unknown_key(loc, list(parent.model_fields) if parent is not None else [])
     if kind == "missing":
         return f"{where}: required value is missing"
     bounds = bounds_text(model, loc)
@@ -64,6 +61,12 @@ def explain(model: type[BaseModel], err: Mapping[str, Any], unit: str = "") -> s
     if message.startswith("Value error, "):
         message = message[len("Value error, "):]
     return f"{where}{shown}: {message}{bounds}"
+
+
+def unknown_key(loc: tuple[str, ...], allowed: list[str]) -> str:
+    """The line for a key ``loc`` that its section does not have, with the ``allowed`` keys."""
+    section = ".".join(loc[:-1]) or "the top level"
+    return f"unknown key {loc[-1]!r} in [{section}]{suggest(loc[-1], allowed)}; allowed keys: {', '.join(allowed)}"
 
 
 def model_at(model: type[BaseModel], loc: tuple[str, ...]):
