@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_rod.control import OpenLoopController
+from fem_rod.physics.control import OpenLoopController
 from fem_rod.physics.actuation import as_components, component_value
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
 from fem_rod.solvers.hooks import Hooks

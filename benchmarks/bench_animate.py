@@ -14,7 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.viz.animate import CAMERAS, WINDOW_SIZE, render_movie
 

@@ -20,7 +20,7 @@ import tomllib
 from pathlib import Path
 
 from fem_rod.observables import measure_gait
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 
 SCENES = Path(__file__).resolve().parents[1] / "demos" / "scenes"

@@ -15,7 +15,7 @@ import statistics
 from pathlib import Path
 
 from fem_rod.observables import measure_gait
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
 

@@ -15,10 +15,10 @@ import statistics
 import time
 from pathlib import Path
 
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.studies.parameters import resolve_parameter
 from fem_rod.studies.sensitivity import cycle_sensitivities
-from fem_rod.studies.steady import periodic_steady_state
+from fem_rod.protocols.steady import periodic_steady_state
 
 NOMINAL = Path(__file__).resolve().parents[1] / "demos" / "scenes" / "nominal.toml"
 PARAMETERS = ["alpha", "Q", "EI", "kappa1", "kappa2", "n_w"]

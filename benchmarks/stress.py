@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from fem_rod.observables import energy_budget, measure_gait
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 
 NOMINAL = Path(__file__).resolve().parents[1] / "demos" / "scenes" / "nominal.toml"

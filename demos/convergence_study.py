@@ -39,7 +39,7 @@
 import os
 from pathlib import Path
 
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.studies.convergence import format_table, run_study, table, work_precision
 
 periods = float(os.environ.get("FEM_ROD_DEMO_PERIODS", "3"))

@@ -21,7 +21,7 @@
 import numpy as np
 
 from fem_rod.protocols import measure_run
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 
 CRAWLER = "demos/scenes/proprioceptive_crawler.toml"
 DRAGS = [0.1, 1.0, 10.0, 100.0, 1000.0, 1.0e4, 3.0e4]   # C_n in m c/L; C_t = C_n/1.5

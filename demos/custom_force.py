@@ -15,7 +15,7 @@
 #   length, global components, `f(s, t, sample)` with `sample` the last accepted state
 #   (applied explicitly, from that state);
 # * `ActuationHook(a, mode, axis)`: an actuation `a(s, t)` that adds to the scene's;
-# * a controller (`fem_rod.control`).
+# * a controller (`fem_rod.physics.control`).
 #
 # This demo pushes the nominal crawler sideways with a localised push near its head,
 # then puts a "magnetic" torque on a soft robot: a body whose tail half carries a
@@ -28,7 +28,7 @@ import numpy as np
 
 from fem_rod.observables.gait import centre_of_mass
 from fem_rod.report import summary
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
 from fem_rod.solvers.hooks import ExplicitLoads, Hooks

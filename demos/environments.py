@@ -31,7 +31,7 @@ from pathlib import Path
 from fem_rod.io.vtk import write_pvd
 from fem_rod.observables import measure_gait
 from fem_rod.observables.obstacles import obstacle_contacts
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 
 SCENES = Path(__file__).parent / "scenes"

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from fem_rod.protocols import measure_run
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 
 N_W, AMPLITUDE = 1.5, 4.0
 ENVELOPE = [[0.0, 0.5], [1.0, 1.0]]

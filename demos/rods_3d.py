@@ -37,7 +37,7 @@ from scipy.integrate import trapezoid
 
 from fem_rod.io.vtk import write_pvd
 from fem_rod.observables import energy_budget, measure_gait
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 
 SCENES = Path(__file__).parent / "scenes"

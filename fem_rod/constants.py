@@ -16,6 +16,12 @@ NO_PULL_WIDTH = 0.02
 E_FLOOR = 1e-100
 # Step of the complex-step derivatives (exact to round-off for any step this small).
 COMPLEX_STEP = 1e-30
+# The rotation exponential and logarithm need tan(x)/x and atan(x)/x; below SERIES_LIMIT their closed forms
+# lose digits (0/0 at x = 0), so every implementation sums these truncated series in x² instead (the
+# truncation error is below 1e-16 there): tan(x)/x = Σ c_k x^(2k), atan(x)/x = Σ d_k x^(2k), k = 0 … 6.
+SERIES_LIMIT = 1e-2
+TAN_OVER_X = (1.0, 1.0 / 3.0, 2.0 / 15.0, 17.0 / 315.0, 62.0 / 2835.0, 1382.0 / 155925.0, 21844.0 / 6081075.0)
+ATAN_OVER_X = (1.0, -1.0 / 3.0, 1.0 / 5.0, -1.0 / 7.0, 1.0 / 9.0, -1.0 / 11.0, 1.0 / 13.0)
 
 # One obstacle as a record (a row of the obstacle table): kind, a point, a normal, radius, Coulomb μ.
 R_KIND, R_X, R_Y, R_Z, R_NX, R_NY, R_NZ, R_RADIUS, R_FRICTION = range(9)

@@ -12,18 +12,16 @@ MODEL.md §10) or any dynamic scene given:
    animation (``body.gif``), the gait figure (``gait.png``), both runs' result
    archives and a ``README.txt`` saying what each file is, and names them.
 
-:func:`main` is all of it; a test calls it on a 2-period scene.
+:func:`run` is all of it; ``fem-rod demo`` (:mod:`fem_rod.cli.demo`) calls it, and a test on a 2-period scene.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from fem_rod.cli.options import number
 
 if TYPE_CHECKING:                # the solvers load when the demo runs, not when the CLI starts
     from fem_rod.protocols import Measurement
@@ -39,44 +37,30 @@ VTK_SAMPLES_PER_PERIOD = 25
 EXIT_SOLVER_FAILED = 3
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scene", nargs="?", type=Path, default=NOMINAL, help="scene TOML file (default: nominal)")
-    parser.add_argument("--out", type=Path, help="output folder (default: out/<scene name>)")
-    parser.add_argument("--periods", type=float, help="run this many periods (overrides run.periods)")
-    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                        help="override a scene value, as in 'fem-rod run --set'")
-    parser.add_argument("--frames", type=number(int, ge=2, le=100000),
-                        help=f"animation frames (default: {FRAMES_PER_PERIOD} a period)")
-    parser.add_argument("--camera", choices=("follow", "path"), default="follow",
-                        help="animation camera: follow the body, or frame the whole path")
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="fem-rod demo", description=__doc__.split("\n")[0])
-    add_arguments(parser)
-    return run(parser.parse_args(argv))
-
-
-def run(args: argparse.Namespace) -> int:
+def run(scene_file: Path | str = NOMINAL, out: Path | None = None, periods: float | None = None,
+        overrides: list[str] = (), frames: int | None = None, camera: str = "follow") -> int:
+    """The demo of ``scene_file`` into ``out`` (default ``out/<scene name>``); 0 when both runs completed,
+    :data:`EXIT_SOLVER_FAILED` when one did not (what it computed is kept)."""
     from fem_rod.io.output import check_output_dir
     from fem_rod.io.results import write_result
     from fem_rod.io.vtk import write_pvd
     from fem_rod.protocols import measure_run
-    from fem_rod.scene import SceneError, load_scene
+    from fem_rod.scene import SceneError
+    from fem_rod.io.scenes import load_scene
     from fem_rod.viz.animate import start_animation
     from fem_rod.viz.figures import gait_figure
 
     started = time.perf_counter()
-    overrides = list(args.set) + ([] if args.periods is None else [f"periods={args.periods}"])
-    scene = load_scene(args.scene, overrides)
+    overrides = list(overrides) + ([] if periods is None else [f"periods={periods}"])
+    scene = load_scene(scene_file, overrides)
     if scene.run.mode != "dynamic" or scene.run.periods < 1:
         raise SceneError([f"run.mode = {scene.run.mode!r}, run.periods = {scene.run.periods:g}: the demo measures "
                           f"a gait, so it needs a dynamic run of at least one period (allowed: periods >= 1)"],
-                         str(args.scene))
-    out = check_output_dir(args.out or Path("out") / scene.name)   # before any solve (fem_rod.io.output)
+                         str(scene_file))
+    out = check_output_dir(out or Path("out") / scene.name)   # before any solve (fem_rod.io.output)
     out.mkdir(parents=True, exist_ok=True)
     n = scene.numerics
-    print(f"fem_rod demo: scene {scene.name!r} ({scene.description or args.scene})")
+    print(f"fem_rod demo: scene {scene.name!r} ({scene.description or scene_file})")
     print(f"  {scene.run.periods:g} periods from rest, N = {n.N} nodes, dt = {n.dt:g} = T/{scene.period / n.dt:.4g}, "
           f"{n.scheme}; observables over the last {scene.run.measure_periods} periods (MODEL.md §9)")
 
@@ -84,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     #    another process (and core) while the box method runs.
     runs: dict[str, Measurement] = {}
     rendering = None
-    frames = args.frames or max(2, round(FRAMES_PER_PERIOD * scene.run.periods))
+    frames = frames or max(2, round(FRAMES_PER_PERIOD * scene.run.periods))
     for step, solver in enumerate(SOLVERS, start=1):
         print(f"[{step}/4] {solver}: {SOLVERS[solver]} ({FIRST_RUN[solver]}) ...", flush=True)
         measured = measure_run(scene, solver, progress=sys.stderr.isatty())
@@ -104,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
         runs[solver] = measured
         if solver == "fem":
             rendering = start_animation(measured.result.trajectory, scene, out / "body.gif", frames=frames,
-                                        camera=args.camera, title=f"{scene.name} · FEM")
+                                        camera=camera, title=f"{scene.name} · FEM")
 
     # 2. The cross-check.
     print()
@@ -136,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
                 title=f"{scene.name}, FEM: stride {data['stride']:+.4f} L/T, efficiency {_number(data['efficiency'])}"
                       f", shape ratio {_number(data['shape_ratio'])}")
     rendering.wait()
-    (out / "README.txt").write_text(readme_text(scene, runs, out, pvd, frames, args.camera))
+    (out / "README.txt").write_text(readme_text(scene, runs, out, pvd, frames, camera))
     print(f"      {frames} frames, {time.perf_counter() - tick:.1f} s more")
 
     print(f"done in {time.perf_counter() - started:.0f} s. Files in {out}/:")
@@ -217,7 +201,3 @@ Open the .pvd in ParaView (5.9 or later)
   3. In the toolbar, colour by "curvature" (or tension, friction, ...).
   4. Press Play (the green arrow): the time steps are the run's times in units of L/c.
 """
-
-
-if __name__ == "__main__":
-    sys.exit(main())

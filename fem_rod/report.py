@@ -30,7 +30,7 @@ from typing import Optional
 
 from fem_rod.io.results import finite_or_none, si_scales
 from fem_rod.observables.gait import GaitMetrics
-from fem_rod.scene.checks import MIN_SAMPLES_PER_PERIOD, samples_per_period
+from fem_rod.validation.resolution import MIN_SAMPLES_PER_PERIOD, samples_per_period
 from fem_rod.scene.model import Scene
 from fem_rod.scene.units import dimensionless_groups
 from fem_rod.simulation import Result

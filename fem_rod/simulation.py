@@ -243,11 +243,11 @@ ADAPTIVE_SAFETY, ADAPTIVE_SHRINK, ADAPTIVE_GROW = 0.9, 0.3, 2.0
 def _run_adaptive(rod: RodSolver, scene: Scene, recorder: Recorder, stats: RunStats, position: dict,
                   saver: "_Checkpointer", bar: Progress, log_steps: bool, interrupt: _InterruptAtStepEnd) -> None:
     """Steps of varying size from ``rod.time`` to the scene's duration (policy: module docstring)."""
-    from fem_rod.scene.checks import largest_step
+    from fem_rod.validation.resolution import largest_step
 
     numerics = scene.numerics
     t_end = scene.duration
-    dt_max = largest_step(scene)   # dt_max, else 4 dt, at most T/8 (fem_rod.scene.checks)
+    dt_max = largest_step(scene)   # dt_max, else 4 dt, at most T/8 (fem_rod.validation.resolution)
     dt = min(position["dt"], dt_max)
     accepted = position["n"]
     nominal_steps = bar.total
@@ -291,7 +291,7 @@ class _Checkpointer:
     """Periodic atomic saves of a run, and their reloading (no file: does nothing)."""
 
     def __init__(self, path: Optional[Path], interval_s: float, scene: Scene, solver: str):
-        from fem_rod.io.scene_text import scene_to_toml
+        from fem_rod.scene.text import scene_to_toml
 
         self.path = None if path is None else Path(path)
         self.interval_s = interval_s

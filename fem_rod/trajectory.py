@@ -1,8 +1,8 @@
-"""Recorded time series of nodal fields (global components) and their metadata.
+"""Nodal fields at one time (a :class:`Sample`) and their recorded time series (a :class:`Trajectory`).
 
-A :class:`Trajectory` holds ``t`` (n,), the material points ``s`` (N,) and, for
-every name of :data:`fem_rod.solvers.base.SAMPLE_FIELDS`, an array of shape
-(n, N, 3) or (n, N). It is what observers, energy checks and writers read.
+A sample holds, for every name of :data:`SAMPLE_FIELDS`, an array of shape (N, 3) or (N,) in
+global components; a :class:`Trajectory` holds ``t`` (n,), the material points ``s`` (N,) and
+each field over time, (n, N, 3) or (n, N). They are what observers, energy checks and writers read.
 """
 from __future__ import annotations
 
@@ -10,7 +10,33 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fem_rod.solvers.base import SAMPLE_FIELDS, Sample
+# Nodal fields of a sample: name -> components per node (1 = scalar).
+SAMPLE_FIELDS: dict[str, int] = {
+    "r": 3,           # position
+    "tangent": 3,     # τ
+    "normal": 3,      # n (in-plane normal of the centreline for ground contact)
+    "V": 3,           # velocity ∂r/∂t
+    "T": 3,           # internal force
+    "M": 3,           # internal moment (elastic + viscous - active)
+    "Omega": 3,       # Darboux vector (curvature, torsion)
+    "Omega_dot": 3,   # its time rate
+    "omega": 3,       # angular velocity
+    "Q": 3,           # applied torque density per unstretched length
+    "F": 3,           # ground force per unstretched length
+    "eps": 1,         # axial strain
+    "muscle_power": 1,  # power density of the actuation (ω·Q, or M_a ∂Ω_b/∂t)
+}
+
+
+@dataclass
+class Sample:
+    """Nodal fields at one time, global components, shape (N, 3) or (N,)."""
+
+    t: float
+    fields: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.fields[name]
 
 
 @dataclass

@@ -17,7 +17,7 @@ from pathlib import Path
 
 def warm_scene(path: str, solvers: tuple[str, ...]) -> tuple[str, float, str]:
     """Build each solver for the scene at ``path`` and take one step: (name, seconds, problems)."""
-    from fem_rod.scene import load_scene
+    from fem_rod.io.scenes import load_scene
     from fem_rod.solvers import make_solver
 
     started = time.perf_counter()

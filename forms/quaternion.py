@@ -4,7 +4,7 @@ Conventions of MODEL.md §2 (the paper's eq. 2): ``q = (q0, q1, q2, q3)``, the H
 ``p ⊗ q`` with ``R(p ⊗ q) = R(p) R(q)``, ``R = Cᵀ`` mapping local components to global ones
 (its columns are ``τ, n, b``). The logarithm and exponential are written through
 ``tan x / x`` and ``atan x / x`` as functions of ``x²``, summed as the series of
-:mod:`fem_rod.physics.series` below ``SERIES_LIMIT`` (the numba twins in
+:mod:`fem_rod.constants` below ``SERIES_LIMIT`` (the numba twins in
 :mod:`fem_rod.physics.rotations` use the same constants), so they are analytic at zero
 rotation and ``ufl.derivative`` exists there.
 
@@ -21,7 +21,15 @@ from typing import Any
 
 import ufl
 
-from fem_rod.physics.series import ATAN_OVER_X, SERIES_LIMIT, TAN_OVER_X, horner
+from fem_rod.constants import ATAN_OVER_X, SERIES_LIMIT, TAN_OVER_X
+
+
+def horner(x2, coefficients):
+    """Σ coefficients[k] x2^k by Horner's rule, innermost term first (a UFL expression)."""
+    result = coefficients[-1]
+    for coefficient in reversed(coefficients[:-1]):
+        result = coefficient + x2 * result
+    return result
 
 
 def tan_over_x(x2):

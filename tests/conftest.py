@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 
 REPO = Path(__file__).resolve().parents[1]
 SCENES = REPO / "demos" / "scenes"

@@ -18,7 +18,7 @@ from fem_rod.observables import measure_gait
 from fem_rod.observables.gait import bending_curvature
 from fem_rod.physics.actuation import travel_sign
 from fem_rod.protocols import measure_run
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from tests.conftest import SCENES, make_scene, single_wave as wave
 from tests.test_observables import serpentine
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from fem_rod.observables import measure_gait
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from tests.conftest import SCENES, SOLVERS, assert_resume_equals_uninterrupted, kill_run_after_first_checkpoint
 

@@ -19,11 +19,12 @@ import pytest
 from scipy.integrate import trapezoid
 from scipy.optimize import curve_fit
 
-from fem_rod.initial import initial_velocity
+from fem_rod.physics.initial import initial_velocity
 from fem_rod.observables import measure_gait
 from fem_rod.physics import rotations as rot
 from fem_rod.physics.modes import free_free_frequency, free_free_shape
-from fem_rod.scene import SceneError, load_scene
+from fem_rod.scene import SceneError
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
 from fem_rod.solvers.box import spatial_equations as eq

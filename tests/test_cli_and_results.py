@@ -11,7 +11,7 @@ from scipy.integrate import trapezoid
 from fem_rod.cli import main
 from fem_rod.io.results import ResultFileError, read_result
 from fem_rod.observables import measure_gait
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from tests.conftest import SCENES
 

@@ -1,4 +1,4 @@
-"""`make demo`'s entry point (fem_rod.demo.main) on a 2-period nominal crawler: the files it
+"""`make demo`'s entry point (fem_rod.cli.demo.main) on a 2-period nominal crawler: the files it
 names exist, its table holds both solvers' strides, and its animation shows motion where,
 and only where, the body moved."""
 from __future__ import annotations
@@ -10,12 +10,12 @@ from contextlib import redirect_stdout
 import numpy as np
 import pytest
 
-from fem_rod.demo import main
+from fem_rod.cli.demo import main
 from fem_rod.io.results import read_result
 from fem_rod.io.vtk import read_pvd
 from fem_rod.observables.gait import centre_of_mass
 from fem_rod.protocols import measure_run
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.viz.animate import HEAD_DOT, WINDOW_SIZE, drawn_radius, frame_indices, path_view
 from tests.conftest import SCENES, needs_dolfinx
 

@@ -39,10 +39,10 @@ from scipy.optimize import brentq, curve_fit, fsolve
 
 from fem_rod.cli import main
 from fem_rod.observables import energy_budget
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
-from fem_rod.solvers.base import UnsupportedScene
+from fem_rod.scene import SceneError, scene_from_dict
 from fem_rod.solvers.box import planar_equations as eq2
 from fem_rod.solvers.box import spatial_equations as eq3
 from tests.conftest import SCENES, box_jacobians, make_scene, needs_dolfinx
@@ -598,10 +598,13 @@ def test_two_pinned_ends_in_a_static_solve_hold_both_positions():
 ])
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_impossible_combinations_are_refused_naming_the_field(sections, field, solver):
+    """Refused on every path: by the loader, and by the solver for a scene built without it."""
     dim = sections.pop("dim", 2)
-    scene = make_scene([f"dim={dim}"], **sections)
-    with pytest.raises(UnsupportedScene, match=field.replace(".", r"\.")):
-        make_solver(solver, scene)
+    table = {"units": "dimensionless", "dim": dim, **sections}
+    with pytest.raises(SceneError, match=field.replace(".", r"\.")):
+        make_scene([f"dim={dim}"], **sections)
+    with pytest.raises(SceneError, match=field.replace(".", r"\.")):
+        make_solver(solver, scene_from_dict(table))
 
 
 @pytest.mark.parametrize("name,tip", [("cantilever_end_moment", [0.0, 0.0, 0.0]),

@@ -18,10 +18,9 @@ from scipy.integrate import trapezoid
 import pytest
 
 from fem_rod.cli import main
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
-from fem_rod.observables.contact import surface_normals
 from tests.conftest import SCENES, SOLVERS, make_scene, needs_dolfinx
 
 BODY = "[body]\nEI = 13.0\n"

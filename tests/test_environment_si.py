@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from fem_rod.physics import environment as law
-from fem_rod.scene import SceneError, load_scene
+from fem_rod.scene import SceneError
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 
 L, M, C, G = 0.5, 0.2, 0.25, 9.81          # m, kg/m, m/s, m/s²

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from fem_rod.observables import measure_gait
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
 from tests.conftest import SCENES, make_scene, needs_dolfinx

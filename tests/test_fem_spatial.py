@@ -26,7 +26,7 @@ from scipy.optimize import curve_fit
 
 from fem_rod.observables import energy_budget, measure_gait
 from fem_rod.physics.modes import free_free_frequency, free_free_shape
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
 from fem_rod.solvers.base import UnsupportedScene

@@ -186,7 +186,7 @@ def test_bad_components_are_refused_before_any_solve():
 
 
 def test_components_survive_the_toml_round_trip():
-    from fem_rod.io.scene_text import scene_to_toml
+    from fem_rod.scene.text import scene_to_toml
     from fem_rod.scene.loader import scene_from_toml_text
 
     scene = make_scene(**NOMINAL, actuation={"components": [{"amplitude": 3.0, "n_w": 2.0, "direction": "head_to_tail"},

@@ -1,4 +1,4 @@
-"""The built-in proprioceptive controller (issue 13 §3, docs/actuation.md §6, fem_rod/control.py).
+"""The built-in proprioceptive controller (issue 13 §3, docs/actuation.md §6, fem_rod/physics/control.py).
 
 Behaviour with numbers: the wave that emerges travels from head to tail at a frequency set by the
 body (self-oscillating head) or by the pacemaker; the controller's state survives a checkpoint
@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from fem_rod.protocols import measure_run
-from fem_rod.scene.loader import SceneError, load_scene
+from fem_rod.scene.loader import SceneError
+from fem_rod.io.scenes import load_scene
 from fem_rod.solvers import make_solver
 from tests.conftest import SCENES, SOLVERS, assert_resume_equals_uninterrupted, kill_run_after_first_checkpoint, make_scene
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.integrate import trapezoid
 
-from fem_rod.control import OpenLoopController
+from fem_rod.physics.control import OpenLoopController
 from fem_rod.observables.gait import centre_of_mass
 from fem_rod.report import summary
 from fem_rod.simulation import simulate

@@ -9,7 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fem_rod.scene import SceneError, load_scene
+from fem_rod.scene import SceneError
+
+from fem_rod.io.scenes import load_scene
 from fem_rod.scene.units import dimensionless_groups
 from fem_rod.simulation import simulate
 from tests.conftest import make_scene

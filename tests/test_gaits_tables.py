@@ -11,7 +11,8 @@ import pytest
 
 from fem_rod.physics.actuation import muscle_loads
 from fem_rod.physics.actuation_table import interpolant
-from fem_rod.scene.loader import SceneError, load_scene
+from fem_rod.scene.loader import SceneError
+from fem_rod.io.scenes import load_scene
 from tests.conftest import make_scene
 from tests.test_gaits_actuation import NOMINAL, stride
 

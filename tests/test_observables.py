@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from fem_rod.observables import kymographs, measure_gait
-from fem_rod.solvers.base import SAMPLE_FIELDS
+from fem_rod.trajectory import SAMPLE_FIELDS
 from fem_rod.trajectory import Trajectory
 
 S = np.linspace(0.0, 1.0, 201)

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from fem_rod.observables.obstacles import obstacle_contacts
-from fem_rod.scene import SceneError, load_scene
+from fem_rod.scene import SceneError
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from tests.conftest import REPO, SCENES, make_scene, needs_dolfinx
 

@@ -10,12 +10,13 @@ import pytest
 from pydantic import ValidationError
 
 from fem_rod.physics import obstacles as law_module
-from fem_rod.constants import N_RECORD, X_CUT
+from fem_rod.constants import N_RECORD, PEG, R_FRICTION, R_KIND, R_RADIUS, WALL, X_CUT
 from fem_rod.physics.obstacles import (ObstacleIndex, contact_force, contact_range, force_and_slopes,
                                        law_parameters, nodal_force, obstacle_force, pair_forces,
                                        softplus_integral)
-from fem_rod.scene.obstacles import (PEG, R_FRICTION, R_KIND, R_RADIUS, WALL, Lattice, Obstacles, expand,
-                                     penetration_problems)
+from fem_rod.physics.obstacle_set import expand, lattice_centres
+from fem_rod.scene.obstacles import Lattice, Obstacles
+from fem_rod.validation.obstacles import overlap_problems, penetration_problems
 
 ROD_RADIUS = 0.02
 
@@ -35,7 +36,7 @@ def _scene_set():
 
 def test_square_lattice_fills_its_region_with_the_right_count():
     lattice = Lattice(kind="square", spacing=0.25, radius=0.05, region=[[-1.0, -0.5], [1.0, 0.5]])
-    centres = lattice.centres()
+    centres = lattice_centres(lattice)
     assert len(centres) == 9 * 5
     assert np.all((centres >= [-1.0, -0.5]) & (centres <= [1.0, 0.5]))
     assert np.allclose(np.sort(np.unique(centres[:, 0])), np.linspace(-1.0, 1.0, 9))
@@ -46,7 +47,7 @@ def test_hex_lattice_gives_every_inner_peg_six_neighbours_at_the_spacing():
 
     a = 0.3
     lattice = Lattice(kind="hex", spacing=a, radius=0.05, offset=[0.1, 0.05], region=[[-2.0, -2.0], [2.0, 2.0]])
-    centres = lattice.centres()
+    centres = lattice_centres(lattice)
     tree = cKDTree(centres)
     inner = np.all(np.abs(centres) < 1.0, axis=1)
     distances, _ = tree.query(centres[inner], k=8)
@@ -73,9 +74,15 @@ def test_expand_orders_pegs_then_walls_with_their_own_friction():
 @pytest.mark.parametrize("fields, message", [
     (dict(pegs=[{"center": [0.0, 0.0], "radius": 0.1}, {"center": [0.15, 0.0], "radius": 0.1}]),
      "pegs[0] at [0, 0] and pegs[1] at [0.15, 0] overlap"),
-    (dict(lattices=[{"spacing": 0.2, "radius": 0.1, "region": [[0, 0], [1, 1]]}]), "spacing = 0.2 must be > 2 radius"),
     (dict(pegs=[{"center": [0.0, 0.05], "radius": 0.1}], walls=[{"point": [0, 0], "normal": [0, 1]}]),
      "pegs[0] at [0, 0.05] and walls[0] through [0, 0] overlap"),
+])
+def test_overlapping_obstacles_are_refused_naming_them(fields, message):
+    assert any(message in problem for problem in overlap_problems(expand(_obstacles(**fields))))
+
+
+@pytest.mark.parametrize("fields, message", [
+    (dict(lattices=[{"spacing": 0.2, "radius": 0.1, "region": [[0, 0], [1, 1]]}]), "spacing = 0.2 must be > 2 radius"),
     (dict(pegs=[{"center": [0.0, 0.0], "radius": -0.1}]), "radius"),
     (dict(pegs=[{"center": [0.0, float("nan")], "radius": 0.1}]), "center"),
     (dict(walls=[{"point": [0, 0], "normal": [0, 0]}]), "normal must not be the zero vector"),
@@ -503,7 +510,7 @@ def test_obstacle_mesh_draws_only_the_pegs_near_the_path_and_the_walls(tmp_path)
 def test_cell_offset_scales_with_the_spacing():
     for a in (0.15, 0.3):
         lattice = Lattice(kind="hex", spacing=a, radius=0.04, cell_offset=[0.0, 0.5], region=[[-1, -1], [1, 1]])
-        rows = np.unique(np.round(lattice.centres()[:, 1], 12))
+        rows = np.unique(np.round(lattice_centres(lattice)[:, 1], 12))
         assert np.min(np.abs(rows)) == pytest.approx(math.sqrt(3) / 4 * a, rel=1e-12)
 
 
@@ -513,7 +520,7 @@ def test_box_samples_the_obstacle_force_from_its_candidate_lists_as_the_tree_doe
     check); the tree's sum (sampled_force at the cell means) gives the same to round-off, also in contact."""
     from pathlib import Path
 
-    from fem_rod.scene import load_scene
+    from fem_rod.io.scenes import load_scene
     from fem_rod.simulation import RunStats, advance
     from fem_rod.solvers import make_solver
 

@@ -162,7 +162,7 @@ VALLEY_RANGE = (0.985, 1.02)
 @pytest.fixture(scope="module")
 def valley_minimum():
     from fem_rod.protocols import measure_run
-    from fem_rod.scene import load_scene
+    from fem_rod.io.scenes import load_scene
 
     grid = np.linspace(*VALLEY_RANGE, 15)
     strides = [measure_run(load_scene(NOMINAL, [f"{k}={v}" for k, v in VALLEY.items()] +
@@ -256,8 +256,8 @@ def test_the_steady_protocol_refuses_surroundings_that_depend_on_position(tmp_pa
     done = fem_rod_in_this_process("run", PEGS, "--protocol", "steady", "--set", "N=11")
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert "run.protocol" in done.stderr and "environment.obstacles" in done.stderr
-    from fem_rod.scene import load_scene
-    from fem_rod.studies.steady import steady_environment_problems
+    from fem_rod.io.scenes import load_scene
+    from fem_rod.protocols.steady import steady_environment_problems
 
     swimming = load_scene(NOMINAL, ["C_t=1.0", "C_n=2.0"])      # a uniform medium looks the same everywhere
     assert swimming.environment is not None and steady_environment_problems(swimming) == []
@@ -278,7 +278,7 @@ def test_a_peg_array_gait_is_optimised_with_finite_runs(tmp_path):
 # -- objectives: every real-valued gait observable of the run JSON ----------------------------
 def test_every_real_gait_observable_of_the_run_json_is_an_objective(tmp_path):
     from fem_rod.protocols import measure_run
-    from fem_rod.scene import load_scene
+    from fem_rod.io.scenes import load_scene
     from fem_rod.studies.optimize_spec import OBJECTIVES
 
     data = measure_run(load_scene(NOMINAL, ["N=11", "periods=3", "run.measure_periods=3"]), "box").data

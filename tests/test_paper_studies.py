@@ -10,8 +10,8 @@ pytest.importorskip("xarray")
 pytest.importorskip("distributed")
 
 from fem_rod.protocols import measure_run  # noqa: E402
-from fem_rod.scene import load_scene  # noqa: E402
-from fem_rod.studies import paper  # noqa: E402
+from fem_rod.io.scenes import load_scene  # noqa: E402
+from fem_rod.paper import studies as paper  # noqa: E402
 
 COARSE = {"N": 21, "dt": 0.04, "periods": 3, "run.measure_periods": 2}
 

@@ -13,7 +13,7 @@ from scipy.optimize import curve_fit
 
 from fem_rod.observables import energy_budget, measure_gait
 from fem_rod.physics.modes import free_free_frequency, free_free_shape
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from tests.conftest import SCENES, SOLVERS, make_scene
 

@@ -10,7 +10,7 @@ import pytest
 pytest.importorskip("xarray")
 pytest.importorskip("distributed")
 
-from fem_rod.studies import paper, reproduction  # noqa: E402
+from fem_rod.paper import reproduction, studies as paper  # noqa: E402
 from fem_rod.studies.sweep import run_sweep  # noqa: E402
 from fem_rod.studies.sweep_spec import load_sweep_spec, sweep_spec_from_dict  # noqa: E402
 from fem_rod.studies.sweep_store import read_sweep  # noqa: E402
@@ -125,7 +125,7 @@ def test_sine_consistency_numbers():
 # --- the report, written from the committed data ------------------------------------------------------
 
 def test_the_committed_page_is_what_the_committed_data_give():
-    from fem_rod.studies.reproduction_report import REPORT, render
+    from fem_rod.paper.report import REPORT, render
 
     text, checks = render(reproduction.DEFAULT_DATA)
     committed = (reproduction.DEFAULT_DOCS / REPORT).read_text()
@@ -143,7 +143,7 @@ def _copy_data(tmp_path):
 
 
 def test_a_changed_number_changes_the_page_and_fails_its_check(tmp_path):
-    from fem_rod.studies.reproduction_report import render
+    from fem_rod.paper.report import render
     from fem_rod.studies.sweep_store import ENGINE
 
     data = _copy_data(tmp_path)
@@ -163,7 +163,7 @@ def test_a_changed_number_changes_the_page_and_fails_its_check(tmp_path):
 
 
 def test_missing_data_name_the_studies_to_run(tmp_path):
-    from fem_rod.studies.reproduction_report import MissingData, render
+    from fem_rod.paper.report import MissingData, render
 
     data = _copy_data(tmp_path)
     (data / "long_runs.nc").unlink()

@@ -686,9 +686,9 @@ def test_unset_switches_to_directional_friction_from_the_command_line():
 
 
 def test_an_internal_error_is_one_line_unless_debug(tmp_path):
-    crash = ("import sys, fem_rod.cli.run as run\n"
+    crash = ("import sys, fem_rod.cli.describe as run\n"
              "def broken(args):\n    raise RuntimeError('boom')\n"
-             "run._describe = broken\nfrom fem_rod.cli import main\nsys.exit(main(sys.argv[1:]))\n")
+             "run.describe = broken\nfrom fem_rod.cli import main\nsys.exit(main(sys.argv[1:]))\n")
     quiet = subprocess.run([sys.executable, "-c", crash, "describe", NOMINAL], capture_output=True, text=True, cwd=REPO)
     assert quiet.returncode == 1 and "Traceback" not in quiet.stderr
     assert "internal error (RuntimeError: boom)" in quiet.stderr and "--debug" in quiet.stderr

@@ -17,7 +17,7 @@ from scipy.integrate import trapezoid
 from scipy.optimize import curve_fit
 
 from fem_rod.observables import energy_budget
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
 from fem_rod.solvers.base import UnsupportedScene

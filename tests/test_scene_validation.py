@@ -7,7 +7,9 @@ import numpy as np
 
 import pytest
 
-from fem_rod.scene import SceneError, dimensionless_groups, load_scene
+from fem_rod.scene import SceneError, dimensionless_groups, scene_from_dict
+
+from fem_rod.io.scenes import load_scene
 from tests.conftest import SCENES, make_scene
 
 NOMINAL = SCENES / "nominal.toml"
@@ -186,14 +188,15 @@ def test_unsupported_features_are_refused_before_solving():
         make_solver("box", load_scene(NOMINAL, ["body.bending_inertia=0.01"]))
     static = {"run": {"mode": "static"}, "ends": {"tail": "clamped", "head": {"moment": [0.0, 0.0, 1.0]}}}
     assert make_solver("box", make_scene(**static)).static
-    with pytest.raises(UnsupportedScene) as refused:
-        make_solver("box", load_scene(NOMINAL, ["run.mode=\"static\""]))
+    with pytest.raises(SceneError) as refused:     # refused as it loads
+        load_scene(NOMINAL, ["run.mode=\"static\""])
     assert any(p.startswith("ground: friction is not allowed in a static solve") for p in refused.value.problems)
 
 
 def test_si_end_loads_convert_to_groups():
+    """The conversion alone (scene_from_dict: the data; a planar scene with gz is refused by validation)."""
     # m = 2 kg/m, L = 0.5 m, c = 0.25 m/s: force unit m c² = 0.125 N, moment unit m L c² = 0.0625 N m.
-    scene = load_scene({"units": "SI", "body": {"length": 0.5, "mass_per_length": 2.0, "EI": 1.0},
+    scene = scene_from_dict({"units": "SI", "body": {"length": 0.5, "mass_per_length": 2.0, "EI": 1.0},
                         "actuation": {"amplitude": 1.0, "wave_speed": 0.25},
                         "ends": {"head": {"kind": "free", "force": [0.125, 0.0, 0.0], "moment": [0.0, 0.0, 0.0625]}},
                         "loads": {"gravity": [0.0, 0.0, -9.81]}})
@@ -204,18 +207,18 @@ def test_si_end_loads_convert_to_groups():
 
 def test_si_body_takes_inertia_and_natural_curvature_and_defaults_agree():
     # L = 0.5 m, m = 2 kg/m, c = 0.25 m/s: I~ = ρI/(m L²), Ω0~ = Ω0 L, EA~ defaults to 1e4, dt~ to 0.005.
-    scene = load_scene({"units": "SI", "body": {"length": 0.5, "mass_per_length": 2.0, "EI": 1.0,
+    scene = scene_from_dict({"units": "SI", "body": {"length": 0.5, "mass_per_length": 2.0, "EI": 1.0,
                                                 "bending_inertia": 0.01, "natural_curvature": [0.0, 0.0, 4.0]},
                         "actuation": {"amplitude": 1.0, "wave_speed": 0.25}})
     assert scene.body.bending_inertia == pytest.approx(0.01 / (2.0 * 0.25))
     assert scene.body.natural_curvature == pytest.approx([0.0, 0.0, 2.0])
     assert scene.body.EA == 1e4 and scene.numerics.dt == 0.005
-    assert scene.body.EA == load_scene({"body": {}}).body.EA
+    assert scene.body.EA == scene_from_dict({"body": {}}).body.EA
 
 
 def test_si_initial_state_takes_every_field_of_the_dimensionless_one():
     # L = 0.5 m, c = 0.25 m/s: an angular rate in rad/s times L/c; shapes, axes and mode numbers carry over.
-    si = load_scene({"units": "SI", "dim": 3,
+    si = scene_from_dict({"units": "SI", "dim": 3,
                      "body": {"length": 0.5, "mass_per_length": 2.0, "EI": 1.0, "natural_curvature": [0.0, 0.0, 4.0]},
                      "actuation": {"amplitude": 1.0, "wave_speed": 0.25},
                      "initial": {"shape": "natural", "spin": 1.0, "spin_axis": [1.0, 0.0, 0.0], "mode": 2,
@@ -268,3 +271,20 @@ def test_si_ground_defaults_and_keys():
     assert "unknown key 'kappa2' in [ground]" in problems({**si, "ground": {"mu_n": 0.5, "kappa2": 7.8}})
     assert "both set ground.kappa2" in problems(si, ["kappa2=1", "ground.mu_n=0.2"])
     assert load_scene(si, ["ground.mu_t=0.25"]).ground.kappa1 == 0.5
+
+
+@pytest.mark.parametrize("path", ["make_solver", "simulate", "measure_run"])
+def test_a_scene_built_in_python_is_checked_on_every_path(path):
+    """A Scene constructed directly (no loader) with dt = T/2 is refused naming numerics.dt, before any solve."""
+    from fem_rod.protocols import measure_run
+    from fem_rod.scene.model import Scene
+    from fem_rod.simulation import simulate
+    from fem_rod.solvers import make_solver
+
+    scene = Scene(body={"EI": 13.0}, ground={"kappa2": 7.8}, actuation={"amplitude": 66.0},
+                  numerics={"N": 20, "dt": 0.5})
+    run = {"make_solver": lambda: make_solver("box", scene), "simulate": lambda: simulate(scene, "box"),
+           "measure_run": lambda: measure_run(scene, "box")}[path]
+    with pytest.raises(SceneError) as refused:
+        run()
+    assert any(problem.startswith("numerics.dt = 0.5") for problem in refused.value.problems)

@@ -18,10 +18,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from fem_rod.scene import SceneError, load_scene
+from fem_rod.scene import SceneError
+
+from fem_rod.io.scenes import load_scene
 from fem_rod.studies.parameters import override_texts, resolve_parameter, resolve_parameters
 from fem_rod.studies.sensitivity import OBSERVABLES, cycle_observables, cycle_sensitivities, refine_cycle
-from fem_rod.studies.steady import periodic_steady_state
+from fem_rod.protocols.steady import periodic_steady_state
 from tests.conftest import SCENES, fem_rod_in_this_process
 
 NOMINAL = SCENES / "nominal.toml"

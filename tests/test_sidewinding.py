@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from fem_rod.observables.contact import contact_observables
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
 
 SCENE = Path(__file__).resolve().parents[1] / "demos" / "scenes" / "sidewinding_3d.toml"

@@ -7,9 +7,9 @@ import pytest
 
 from fem_rod.cli import main
 from fem_rod.observables import measure_gait
-from fem_rod.scene import load_scene
+from fem_rod.io.scenes import load_scene
 from fem_rod.simulation import simulate
-from fem_rod.studies.steady import periodic_steady_state
+from fem_rod.protocols.steady import periodic_steady_state
 from tests.conftest import SCENES, needs_dolfinx
 
 NOMINAL = SCENES / "nominal.toml"
@@ -78,7 +78,7 @@ def test_the_shooting_silences_only_the_warnings_of_anderson_mixing(monkeypatch)
     solver steps the period map still reaches the caller."""
     import warnings
 
-    from fem_rod.studies import steady
+    from fem_rod.protocols import steady
 
     original = steady.advance
 

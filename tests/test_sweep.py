@@ -21,7 +21,7 @@ for module in ("xarray", "distributed"):
 from fem_rod.cli import main  # noqa: E402
 from fem_rod.observables import measure_gait  # noqa: E402
 from fem_rod.report import summary  # noqa: E402
-from fem_rod.scene import load_scene  # noqa: E402
+from fem_rod.io.scenes import load_scene  # noqa: E402
 from fem_rod.simulation import simulate  # noqa: E402
 from fem_rod.studies import SweepSpecError, load_sweep_spec, run_sweep, sweep_spec_from_dict  # noqa: E402
 from fem_rod.studies.point import INPUT_OBSERVABLES, OBSERVABLES, OUTPUT_OBSERVABLES, measure_point  # noqa: E402
@@ -364,7 +364,7 @@ def test_continuation_chain_follows_cycles_and_is_recomputed_whole(tmp_path):
     The cold start (α = 0.5 at N = 21) stalls near 3e-7 before its shooting's 1e-8 (the drift along
     the body relaxes slowly at κ1 = 0; where it stalls moves with the round-off of the rows); the
     warm starts from its cycle converge."""
-    from fem_rod.studies.steady import periodic_steady_state
+    from fem_rod.protocols.steady import periodic_steady_state
 
     spec = sweep_spec_from_dict({
         "scene": str(SCENES / "nominal.toml"), "output": str(tmp_path / "chain.nc"), "protocol": "steady",

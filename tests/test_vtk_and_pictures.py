@@ -56,7 +56,7 @@ def test_animate_writes_gif_and_figure(tmp_path, camera):
 
 def si_crawler(periods=2):
     """The nominal crawler written in SI units: L = 0.5 m, m = 0.2 kg/m, c = 0.25 m/s (T = 2 s)."""
-    from fem_rod.scene import load_scene
+    from fem_rod.io.scenes import load_scene
 
     return load_scene({
         "units": "SI",
@@ -70,7 +70,7 @@ def si_crawler(periods=2):
 
 
 def test_labels_in_body_lengths_and_periods_or_si():
-    from fem_rod.scene import load_scene
+    from fem_rod.io.scenes import load_scene
     from fem_rod.viz.labels import length_label, time_label
 
     nominal = load_scene(NOMINAL, [])
@@ -85,7 +85,7 @@ def test_gait_figure_axes_fit_the_data(units):
     import matplotlib.pyplot as plt
 
     from fem_rod.observables.gait import measure_gait
-    from fem_rod.scene import load_scene
+    from fem_rod.io.scenes import load_scene
     from fem_rod.simulation import simulate
     from fem_rod.viz.figures import draw_gait
 

@@ -8,7 +8,7 @@ python demos/paper/damping_slice.py [--out DIR] [--points 20] [--workers N]
 import argparse
 from pathlib import Path
 
-from fem_rod.studies import paper
+from fem_rod.paper import studies as paper
 
 
 def main() -> None:

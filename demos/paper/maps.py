@@ -8,7 +8,7 @@ Usage: python demos/paper/maps.py [--points 40] [--protocols finite,steady] [--o
 import argparse
 from pathlib import Path
 
-from fem_rod.studies import paper
+from fem_rod.paper import studies as paper
 
 
 def main() -> None:

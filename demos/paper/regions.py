@@ -8,7 +8,7 @@ regions.json. Usage: python demos/paper/regions.py [--out DIR]
 import argparse
 from pathlib import Path
 
-from fem_rod.studies import paper
+from fem_rod.paper import studies as paper
 
 
 def main() -> None:

@@ -9,7 +9,7 @@ protocol × α~ × κ1 × parameter). Usage: python demos/paper/sensitivity.py [
 import argparse
 from pathlib import Path
 
-from fem_rod.studies import paper
+from fem_rod.paper import studies as paper
 
 
 def main() -> None:

@@ -21,7 +21,7 @@ import traceback
 
 from fem_rod.cli.common import EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, EXIT_INTERRUPTED
 
-SUBCOMMANDS = ["fem_rod.cli.run", "fem_rod.cli.sweep", "fem_rod.cli.animate", "fem_rod.cli.convergence",
+SUBCOMMANDS = ["fem_rod.cli.run", "fem_rod.cli.describe", "fem_rod.cli.sweep", "fem_rod.cli.animate", "fem_rod.cli.convergence",
                "fem_rod.cli.warm", "fem_rod.cli.demo", "fem_rod.cli.reproduce", "fem_rod.cli.optimize"]
 DEBUG_HELP = "show Python tracebacks of errors (for bug reports)"
 

@@ -1,7 +1,6 @@
 """Pieces shared by the subcommands: exit codes, ``--set``, scene loading."""
 from __future__ import annotations
 
-EXIT_DONE = 0
 EXIT_INTERNAL_ERROR = 1      # a bug: the message says so; --debug shows the traceback
 EXIT_BAD_INPUT = 2           # nothing was run
 EXIT_SOLVER_FAILED = 3       # the run did not finish as asked; what was computed is kept
@@ -21,7 +20,7 @@ def add_set_option(parser) -> None:
 
 def load_from_args(args):
     """The scene of ``args.scene`` with ``--set`` (and ``--periods``, ``--protocol``, if present) applied."""
-    from fem_rod.scene import load_scene
+    from fem_rod.io.scenes import load_scene
 
     overrides = list(args.set)
     if getattr(args, "periods", None) is not None:

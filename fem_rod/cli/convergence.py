@@ -1,7 +1,7 @@
 """``fem-rod convergence SCENE``: refine N and dt, print errors and orders, plot error against run time.
 
 Every option is checked before any run: the levels are numbers (and each one resolves
-the forcing, :mod:`fem_rod.scene.checks`), ``--head-time`` lies within the run,
+the forcing, :mod:`fem_rod.validation.resolution`), ``--head-time`` lies within the run,
 ``--out`` is a writable folder. The folder's ``runs/`` cache belongs to one study
 (the scene and the head time, kept in ``study.json`` beside it): a cache of another study
 is refused unless ``--overwrite`` clears it, so no level of another scene is reused.
@@ -47,7 +47,7 @@ def register(sub) -> None:
 def _convergence(args) -> int:
     from fem_rod.io.output import OutputPathError, check_output_dir
     from fem_rod.io.results import json_text
-    from fem_rod.io.scene_text import scene_to_toml
+    from fem_rod.scene.text import scene_to_toml
     from fem_rod.scene import SceneError
     from fem_rod.solvers.base import node_problems
     from fem_rod.studies.convergence import format_table, run_study, table, work_precision

@@ -113,8 +113,8 @@ def head_time_problems(head_time: Optional[float], duration: float) -> list[str]
 
 def level_problems(scene, nodes: list[int], steps: list[float]) -> list[str]:
     """The levels of a convergence study (each N with the base dt, each dt with the base N), checked by the
-    scene's own resolution rules (:mod:`fem_rod.scene.checks`)."""
-    from fem_rod.scene.checks import resolution_problems
+    scene's own resolution rules (:mod:`fem_rod.validation.resolution`)."""
+    from fem_rod.validation.resolution import resolution_problems
 
     problems = []
     for n in nodes:

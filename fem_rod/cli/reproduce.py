@@ -1,8 +1,8 @@
 """``fem-rod reproduce``: regenerate the data, figures and tables of docs/reproduction.md (issue 10 §6).
 
-Runs the studies of :mod:`fem_rod.studies.reproduction` (all, or ``--only``), resuming
+Runs the studies of :mod:`fem_rod.paper.reproduction` (all, or ``--only``), resuming
 where the code is unchanged, then writes the report from the data files
-(:mod:`fem_rod.studies.reproduction_report`). ``--quick`` computes a small subset and
+(:mod:`fem_rod.paper.report`). ``--quick`` computes a small subset and
 compares it with the committed reference numbers instead.
 
 Exit codes: 0 done (``--quick``: the subset matches the reference), 1 ``--quick``
@@ -63,7 +63,7 @@ def _log(line: str) -> None:
 
 def _reproduce(args) -> int:
     try:
-        from fem_rod.studies import reproduction
+        from fem_rod.paper import reproduction
     except ImportError as exc:   # the sweep extra (xarray, dask) is not installed
         return _missing_extra(exc)
 
@@ -105,7 +105,7 @@ def _reproduce(args) -> int:
 
 
 def _report(args) -> int:
-    from fem_rod.studies.reproduction_report import MissingData, write_report
+    from fem_rod.paper.report import MissingData, write_report
 
     try:
         written = write_report(args.data, args.docs, log=_log)
@@ -122,7 +122,7 @@ def _report(args) -> int:
 
 
 def _warn_other_code(data: Path) -> None:
-    from fem_rod.studies.reproduction import code_state, read_manifest
+    from fem_rod.paper.reproduction import code_state, read_manifest
 
     fingerprint = code_state()["source_fingerprint"]
     stale = [name for name, entry in read_manifest(data)["studies"].items()
@@ -133,7 +133,7 @@ def _warn_other_code(data: Path) -> None:
 
 
 def _quick(args) -> int:
-    from fem_rod.studies.reproduction import QUICK_REFERENCE, run_quick
+    from fem_rod.paper.reproduction import QUICK_REFERENCE, run_quick
 
     problems = run_quick(args.out, workers=args.workers or 1, log=_log, update_reference=args.update_reference)
     if problems:
@@ -146,7 +146,7 @@ def _quick(args) -> int:
 
 
 def _list(args) -> int:
-    from fem_rod.studies.reproduction import STUDIES, code_state, read_manifest
+    from fem_rod.paper.reproduction import STUDIES, code_state, read_manifest
 
     manifest = read_manifest(args.data)
     fingerprint = code_state()["source_fingerprint"]

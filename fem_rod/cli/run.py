@@ -1,4 +1,4 @@
-"""``fem-rod run`` and ``fem-rod describe``: one scene, one run.
+"""``fem-rod run``: one scene, one run.
 
 ``run`` checks everything before the solve: the scene, the options, the solver's
 minimum N, and ``--out`` (a folder that can be written, holding no other run's
@@ -52,16 +52,11 @@ def register(sub) -> None:
                      help="print every nonlinear solve (time, step, iterations, converged reason) to stderr")
     run.set_defaults(handler=_run)
 
-    describe = sub.add_parser("describe", help="print a scene in dimensionless groups and SI units, with the "
-                                               "--set name and unit of each value")
-    describe.add_argument("scene")
-    add_set_option(describe)
-    describe.set_defaults(handler=_describe)
 
 
 def _run(args) -> int:
     from fem_rod.io.output import check_output_dir, claim_run_folder, folder_lock
-    from fem_rod.io.scene_text import scene_to_toml
+    from fem_rod.scene.text import scene_to_toml
     from fem_rod.scene import SceneError
     from fem_rod.solvers.base import node_problems
 
@@ -113,7 +108,7 @@ def _run_into(args, scene, checkpoint) -> int:
             f"the last checkpoint is {checkpoint}; run the same command again to resume from it"
         print(f"fem-rod: interrupted; {saved}", file=sys.stderr)
         return EXIT_INTERRUPTED
-    result, gait, data = measured.result, measured.gait, measured.data
+    result, data = measured.result, measured.data
     sensitivity_error = None
     if args.sensitivities is not None:
         sensitivity_error = _add_sensitivities(args, scene, measured)
@@ -222,38 +217,3 @@ def _write_outputs(args, scene, measured) -> str | None:
             f"fem_rod.io.results.read_result)" if rescue is not None
             else "no fallback location could be written either; the summary printed is all that is kept")
     return f"could not write the results to {failed}: {reason}; {kept}"
-
-
-def _describe(args) -> int:
-    from fem_rod.physics.actuation import describe_actuation
-    from fem_rod.scene import dimensionless_groups, physical_values
-    from fem_rod.scene.checks import MIN_STEPS_PER_PERIOD
-
-    scene = load_from_args(args)
-    si = scene.scales.units == "SI"
-    print(f"scene {scene.name!r} ({scene.scales.units} file): {scene.description}")
-    print(f"  dim {scene.dim}, ground {'yes' if scene.ground else 'no'}, "
-          f"actuation {describe_actuation(scene.actuation)}, ends {scene.ends.tail.kind}/{scene.ends.head.kind}")
-    print("  dimensionless groups (MODEL.md §1; --set NAME=VALUE with these short names is always in these units):")
-    for name, value in dimensionless_groups(scene).items():
-        print(f"    {name:16s} {value:.6g}")
-    print("  SI values" + (" (unit scales L = m = c = 1)" if not si else " (--set with the dotted key of the file, "
-                                                                          "e.g. numerics.dt, is in these units)") + ":")
-    for name, (value, unit) in physical_values(scene).items():
-        print(f"    {name:16s} {value:.6g} {unit}")
-    n = scene.numerics
-    step = scene.time_step
-    shown = f"{step * scene.scales.time:.6g} s = {step:.6g} L/c" if si else f"{step:g}"
-    rounded = "" if abs(step - n.dt) <= 1e-12 * n.dt else f" (numerics.dt {n.dt:g} rounded to a whole number of steps)"
-    print(f"  numerics: N = {n.N}, dt = {shown} (T/{scene.period / step:.4g}){rounded}, {n.scheme}, "
-          f"{scene.n_steps} steps")
-    print(f"  run: {scene.run.periods:g} periods, measured over the last {scene.run.measure_periods}, "
-          f"protocol {scene.run.protocol}")
-    from fem_rod.scene.environment import environment_summary
-
-    print("\n".join("  " + line for line in environment_summary(scene)))
-    print("  defaults: numerics.dt = 0.005 L/c when a file gives none (a step for unforced reference cases; a "
-          f"forced run needs T/{MIN_STEPS_PER_PERIOD} or finer and the demo scenes set T/50, the convergence "
-          "study's choice); EA~ = 1e4 (nearly inextensible) in both kinds of file, so an SI file without EA gets "
-          "EA = 1e4 m c^2")
-    return 0

@@ -11,7 +11,6 @@ from __future__ import annotations
 import os
 import sys
 from concurrent.futures.process import BrokenProcessPool
-from pathlib import Path
 
 from fem_rod.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_SOLVER_FAILED
 from fem_rod.cli.options import number, scheduler_address

@@ -90,7 +90,7 @@ def claim_run_folder(folder: Path, scene_text: str, solver: str, overwrite: bool
     wanted = {"scene": scene_text, "solver": solver}
     if found and all(identity == wanted for identity in found.values()):
         return []   # the same run: its checkpoint resumes it, its results are replaced
-    from fem_rod.io.scene_text import scene_difference
+    from fem_rod.scene.text import scene_difference
 
     reasons = []
     for file_name, identity in found.items():

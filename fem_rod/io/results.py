@@ -29,10 +29,10 @@ from typing import Iterable, Optional
 import numpy as np
 
 from fem_rod.io.files import InputFileError, atomic_write, decode_file, write_npz
-from fem_rod.io.scene_text import scene_to_toml
+from fem_rod.scene.text import scene_to_toml
 from fem_rod.scene.loader import SceneError, scene_from_toml_text
 from fem_rod.scene.model import Scales, Scene
-from fem_rod.solvers.base import SAMPLE_FIELDS
+from fem_rod.trajectory import SAMPLE_FIELDS
 from fem_rod.trajectory import Trajectory
 
 FORMAT = "fem_rod-result-1"

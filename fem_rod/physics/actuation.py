@@ -157,15 +157,3 @@ def add_mode_loads(active: np.ndarray, torque: np.ndarray, mode: str, axis: str,
     else:
         raise ValueError(f"unknown actuation mode {mode!r}; allowed: torque, active_moment, curvature, "
                          f"damped_curvature")
-
-
-def describe_actuation(actuation: Optional[Actuation]) -> str:
-    """One line for ``fem-rod describe``: the mode of the single wave, or the components and the controller."""
-    if actuation is None:
-        return "none"
-    if actuation.components is None and actuation.controller is None:
-        return actuation.mode
-    parts = [f"{c.mode} {c.shape} about {c.axis}" for c in actuation.components or ()]
-    if actuation.controller is not None:
-        parts.append(f"proprioceptive controller ({actuation.controller.mode} about {actuation.controller.axis})")
-    return "; ".join(parts)

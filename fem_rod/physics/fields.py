@@ -211,10 +211,6 @@ def evaluate_field(program: np.ndarray, offset: int, xy: np.ndarray) -> tuple[np
 
 # -- encoding (from the scene's numbers) ---------------------------------------------------
 
-def constant_program(value: float) -> list[float]:
-    return [float(CONSTANT), float(value)]
-
-
 def patches_program(background: float, patches: list[tuple[int, float, float, float, float, float, float]]) -> list[float]:
     """``patches``: (shape, p1, p2, p3, p4, edge, value) each, laid over ``background`` in order."""
     program = [float(PATCHES), float(background), float(len(patches))]

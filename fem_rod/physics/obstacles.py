@@ -37,7 +37,8 @@ from fem_rod.constants import (L_DAMPING, L_EPS, L_RADIUS, L_SMOOTHING, L_STIFFN
                                R_FRICTION, R_KIND, R_NX, R_NY, R_NZ, R_RADIUS, R_X, R_Y, R_Z, X_CUT)
 from fem_rod.physics.contact_pressure import contact_pressure, contact_pressure_slopes
 from fem_rod.physics.smooth import softplus_and_logistic
-from fem_rod.scene.obstacles import ObstacleSet, Obstacles, expand
+from fem_rod.physics.obstacle_set import ObstacleSet, expand
+from fem_rod.scene.obstacles import Obstacles
 
 
 def law_parameters(obstacles: Obstacles, rod_radius: float) -> np.ndarray:

@@ -28,12 +28,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from fem_rod.physics.series import ATAN_OVER_X, SERIES_LIMIT, TAN_OVER_X
+from fem_rod.constants import ATAN_OVER_X, SERIES_LIMIT, TAN_OVER_X
 
 
 @numba.njit(cache=True)
 def _series(x2, coefficients):
-    """Horner's rule over a coefficient tuple: the numba twin of :func:`fem_rod.physics.series.horner`."""
+    """Horner's rule over a coefficient tuple: the numba twin of :func:`fem_rod.forms.quaternion.horner`."""
     result = coefficients[-1] + 0.0 * x2   # complex when x2 is (complex step)
     for k in range(len(coefficients) - 2, -1, -1):
         result = coefficients[k] + x2 * result
@@ -126,13 +126,6 @@ def quat_product(p, q):
                      p[0] * q[1] + p[1] * q[0] + p[2] * q[3] - p[3] * q[2],
                      p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1],
                      p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0]])
-
-
-@numba.njit(cache=True)
-def quat_conjugate(q):
-    out = -q.copy()
-    out[0] = q[0]
-    return out
 
 
 @numba.njit(cache=True)

@@ -6,7 +6,7 @@ itself (read by :func:`fem_rod.io.files.read_text`: missing, a directory,
 binary, not UTF-8, a BOM), its sections (a scene file needs at least ``[body]``;
 an empty file is refused rather than run with defaults), every value (type,
 range, finite), two overrides of one field, and the resolution of the forcing
-(:mod:`fem_rod.scene.checks`). For an SI file the messages quote the value the
+(:mod:`fem_rod.validation.resolution`). For an SI file the messages quote the value the
 user wrote, in its unit, and the allowed range in that unit.
 
 The ``--set`` rule, one name for one quantity in one unit: a short name
@@ -72,26 +72,24 @@ class _Unset:
 UNSET = _Unset()
 
 
-def load_scene(source: str | Path | Mapping[str, Any], overrides: Iterable[str] = ()) -> Scene:
-    """Build a validated :class:`Scene` from a TOML path or a dict, then apply overrides.
+def scene_from_dict(raw: Mapping[str, Any], overrides: Iterable[str] = (), label: str = "scene",
+                    folder: Optional[Path] = None) -> Scene:
+    """The :class:`Scene` of a scene table (a TOML file's dict, or one built in Python), overrides applied.
 
     ``overrides`` are ``NAME=VALUE`` strings (the rule is in the module docstring): a group
     alias (:data:`GROUP_ALIASES`, applied to the dimensionless scene) or a dotted key of the
     file itself (``body.EA=1e8``, applied before unit conversion). VALUE is parsed as TOML;
-    ``none`` removes the key.
+    ``none`` removes the key. ``folder``: the folder of the file the table was read from (its
+    relative table paths are taken from there; a file also needs :data:`REQUIRED_SECTIONS`).
+    Checks the data; what needs more than the data is :func:`fem_rod.validation.validate`'s.
     """
     problems: list[str] = []
-    from_file = not isinstance(source, Mapping)
-    if from_file:
-        label = str(source)
-        raw = read_scene_file(source)
-    else:
-        raw, label = copy.deepcopy(dict(source)), "scene"
+    raw = copy.deepcopy(dict(raw))
     units = raw.get("units", "dimensionless")
     dotted, groups = _split_overrides(overrides, units)
     for keys, value in dotted:
         _set_nested(raw, keys, value)
-    if from_file:
+    if folder is not None:
         problems += [f"[{name}]: a scene file needs this section (an empty file is not a scene); "
                      f"see demos/scenes/nominal.toml" for name in REQUIRED_SECTIONS if name not in raw]
     problems += _removal_problems([keys for keys, value in dotted if value is UNSET], units)
@@ -99,18 +97,14 @@ def load_scene(source: str | Path | Mapping[str, Any], overrides: Iterable[str] 
         canonical, si = _canonical_dict(raw, label)
     except SceneError as exc:
         raise SceneError(problems + exc.problems, label) from None
-    if from_file:
-        _resolve_table_files(canonical, Path(source).parent)
+    if folder is not None:
+        _resolve_table_files(canonical, folder)
     for keys, value in groups:
         _set_nested(canonical, keys, value, create_sections=True)
     try:
         scene = _validate(Scene, canonical, label, si, {keys for keys, _ in groups})
     except SceneError as exc:
         raise SceneError(problems + exc.problems, label) from None
-    from fem_rod.scene.checks import resolution_problems
-    from fem_rod.scene.environment import environment_problems
-
-    problems += resolution_problems(scene) + environment_problems(scene)
     if problems:
         raise SceneError(problems, label)
     return scene
@@ -124,20 +118,6 @@ def _resolve_table_files(canonical: dict, folder: Path) -> None:
         table = component.get("table") if isinstance(component, dict) else None
         if isinstance(table, dict) and isinstance(table.get("file"), str) and not Path(table["file"]).is_absolute():
             table["file"] = str((folder / table["file"]).resolve())
-
-
-def read_scene_file(path: str | Path) -> dict:
-    """The TOML table of a scene file; :class:`SceneError` naming the path and the fault otherwise."""
-    from fem_rod.io.files import InputFileError, read_text
-
-    try:
-        text = read_text(path, "scene")
-    except InputFileError as exc:
-        raise SceneError([exc.reason], str(path)) from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError([f"not valid TOML: {exc}"], str(path)) from None
 
 
 def scene_from_toml_text(text: str) -> Scene:

@@ -131,7 +131,6 @@ class Ground(StrictModel):
         return 0.0 if self.kappa1 is None else self.kappa1
 
 
-ACTUATION_MODES = ("torque", "active_moment", "curvature", "damped_curvature")
 ActuationMode = Literal["torque", "active_moment", "curvature", "damped_curvature"]
 
 
@@ -163,15 +162,6 @@ class ActuationTable(StrictModel):
     variable: str = Field("a", description="NPZ / netCDF: name of the value array (t by s); the grids are 's', 't'")
     time_factor: float = Field(1.0, gt=0, le=1e12, description="the table's t times this is in time_units (an SI "
                                                                "file's seconds become L/c with c/L)")
-
-    @model_validator(mode="after")
-    def _check_file(self) -> "ActuationTable":
-        from fem_rod.physics.actuation_table import table_problems
-
-        problems = table_problems(self)
-        if problems:
-            raise ValueError("; ".join(problems))
-        return self
 
 
 class ActuationComponent(StrictModel):
@@ -218,7 +208,7 @@ class ActuationComponent(StrictModel):
 
 
 class ProprioceptiveControl(StrictModel):
-    """The built-in proprioceptive controller (docs/actuation.md §6, :mod:`fem_rod.control`)."""
+    """The built-in proprioceptive controller (docs/actuation.md §6, :mod:`fem_rod.physics.control`)."""
 
     mode: ActuationMode = Field("curvature", description="what the activation drives (as a component's mode)")
     axis: Literal["b", "n"] = "b"
@@ -573,11 +563,6 @@ class Scene(StrictModel):
             raise ValueError("initial.shape = 'natural' needs body.natural_curvature")
         if self.dim == 2 and kappa0 is not None and (kappa0[0] != 0.0 or kappa0[1] != 0.0):
             raise ValueError("body.natural_curvature of a planar scene (dim = 2) has only the Ω_b component")
-        from fem_rod.physics.actuation_table import scene_actuation_problems
-
-        problems = scene_actuation_problems(self)
-        if problems:
-            raise ValueError("; ".join(problems))
         return self
 
     @field_validator("initial")

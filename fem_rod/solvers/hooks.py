@@ -51,7 +51,7 @@ class ActuationHook:
 class ExplicitLoads:
     """Extra distributed force and couple per unstretched length, global components, applied explicitly:
     ``force(s, t, sample)`` and ``couple(s, t, sample)`` return shape (n, 3) at material points ``s``,
-    with ``sample`` the last accepted state (:class:`fem_rod.solvers.base.Sample`, its nodes at
+    with ``sample`` the last accepted state (:class:`fem_rod.trajectory.Sample`, its nodes at
     ``sample.s``) and ``t`` the time of the step being solved. Either may be None."""
 
     force: Optional[SampleLaw] = None
@@ -62,7 +62,7 @@ class ExplicitLoads:
 @dataclass(frozen=True)
 class Hooks:
     """What a Python caller adds to a run: an actuation callable, explicit loads, a controller
-    (:class:`fem_rod.control.Controller`). Scenes stay pure data; a run records the names."""
+    (:class:`fem_rod.physics.control.Controller`). Scenes stay pure data; a run records the names."""
 
     actuation: Optional[ActuationHook] = None
     loads: Optional[ExplicitLoads] = None
@@ -188,7 +188,7 @@ def make_driver(scene, hooks: Optional[Hooks], s_nodes: np.ndarray) -> Optional[
     """The driver of a run's hooks and of the scene's built-in controller; None when there is neither."""
     act = scene.actuation
     if act is not None and act.controller is not None:
-        from fem_rod.control import ProprioceptiveController
+        from fem_rod.physics.control import ProprioceptiveController
 
         if hooks is not None and hooks.controller is not None:
             raise HookError("the scene has an [actuation.controller] and the run was given a controller hook: "

@@ -25,7 +25,7 @@ from fem_rod.physics.environment import (environment_loads_at_nodes, environment
 from fem_rod.physics.friction import in_plane_normal
 from fem_rod.physics.obstacles import sampled_force
 from fem_rod.scene.model import Scene
-from fem_rod.solvers.base import Sample
+from fem_rod.trajectory import Sample
 
 
 @dataclass

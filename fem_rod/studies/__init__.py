@@ -1,4 +1,4 @@
-"""Studies over many runs (issue 5): sweeps, refinement studies, steady states, the paper's studies.
+"""Studies over many runs: sweeps, refinement studies, sensitivities and optimisation.
 
 * :mod:`fem_rod.studies.sweep_spec`: the sweep spec (TOML), its validation and its grid;
 * :mod:`fem_rod.studies.point`: one grid point, simulated and measured (the worker's job);
@@ -6,14 +6,12 @@
 * :mod:`fem_rod.studies.executors`: where points run (in-process, local processes, Dask);
 * :mod:`fem_rod.studies.sweep`: the loop that ties them together, with resume;
 * :mod:`fem_rod.studies.convergence`: mesh and step refinement, work–precision;
-* :mod:`fem_rod.studies.steady`: the periodic steady state by shooting;
-* :mod:`fem_rod.studies.paper`: the paper's studies;
-* :mod:`fem_rod.studies.reproduction`: every study of docs/reproduction.md, run by
-  ``fem-rod reproduce``, with its manifest (:mod:`fem_rod.studies.reproduction_report`
-  writes the report from the data).
+* :mod:`fem_rod.studies.sensitivity`: exact derivatives of the observables;
+* :mod:`fem_rod.studies.optimize`: gaits optimised over scene parameters.
 
-The sweep names below are loaded on first use, so the steady-state and
-convergence modules work without the ``sweep`` extra (xarray, dask).
+The paper's studies are :mod:`fem_rod.paper`; the periodic steady state is
+:mod:`fem_rod.protocols.steady`. The sweep names below are loaded on first use, so
+the convergence module works without the ``sweep`` extra (xarray, dask).
 See ``docs/sweeps.md``.
 """
 import importlib

@@ -373,7 +373,7 @@ METHODS = {"cma": _cma, "nelder-mead": _scipy("Nelder-Mead"), "powell": _scipy("
 # -- outputs -------------------------------------------------------------------------
 def write_outputs(spec: OptimizeSpec, history: History, output: Path, plots: bool = True) -> dict[str, str]:
     """The best scene (TOML), the convergence plot and the landscape plot, beside the history file."""
-    from fem_rod.io.scene_text import scene_to_toml
+    from fem_rod.scene.text import scene_to_toml
 
     written = {"history": str(output)}
     best = history.best()

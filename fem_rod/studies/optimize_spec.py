@@ -51,7 +51,8 @@ from typing import Annotated, Any, Literal, Mapping, Optional
 from pydantic import AfterValidator, Field, model_validator
 
 from fem_rod.observables.gait import GaitMetrics
-from fem_rod.scene import SceneError, load_scene
+from fem_rod.scene import SceneError
+from fem_rod.io.scenes import load_scene
 from fem_rod.scene.model import Scene, StrictModel
 from fem_rod.scene.schema_errors import one_of, validated
 from fem_rod.studies.parameters import override_texts, resolve_parameter
@@ -333,7 +334,7 @@ def environment_problems(scene: Scene, method: str, protocol: str) -> list[str]:
     where the surroundings depend on position or heading (pegs, friction maps, terrain, a slope)."""
     if scene.environment is None:
         return []
-    from fem_rod.studies.steady import steady_environment_problems
+    from fem_rod.protocols.steady import steady_environment_problems
 
     problems = []
     if method in GRADIENT_METHODS:

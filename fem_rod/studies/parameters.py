@@ -18,7 +18,7 @@ envelope, which is a factor) are accepted there. ``fem-rod optimize`` applies va
 
 :meth:`SceneParameter.set` builds the scene with a new value by ``model_copy``, without
 validation, so that a central difference may step just outside a bound (``κ1 = 0 - σ``:
-the laws are smooth there); every other use goes through :func:`fem_rod.scene.load_scene`.
+the laws are smooth there); every other use goes through :func:`fem_rod.io.scenes.load_scene`.
 """
 from __future__ import annotations
 

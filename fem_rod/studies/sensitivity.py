@@ -1,7 +1,7 @@
 """Derivatives of limit-cycle observables with respect to scene parameters (docs/sensitivities.md).
 
 The limit cycle is the fixed point ``x* = N(Φ(x*; p))`` of the period map ``Φ`` (the solver's
-steps over one forcing period, :mod:`fem_rod.studies.steady`) followed by the normalisation
+steps over one forcing period, :mod:`fem_rod.protocols.steady`) followed by the normalisation
 ``N`` (the rigid motion removed; ``P = N'``: linear for the box state, a rotation for the FEM's).
 The implicit function theorem gives
 
@@ -50,7 +50,7 @@ from fem_rod.physics.actuation import travel_sign
 from fem_rod.scene.model import Scene
 from fem_rod.solvers.base import UnsupportedScene
 from fem_rod.studies.parameters import SceneParameter, resolve_parameters
-from fem_rod.studies.steady import SteadyState, periodic_steady_state
+from fem_rod.protocols.steady import SteadyState, periodic_steady_state
 from fem_rod.trajectory import Recorder
 
 # Observables of ``fem-rod run --json`` that are differentiated (GaitMetrics fields).
@@ -212,7 +212,7 @@ def _period_image(rod, x, t0, dt, steps) -> np.ndarray:
 def cycle_observables(scene: Scene, state: np.ndarray, start_time: float, step: float,
                       solver: str = "box") -> dict[str, float | None]:
     """The observables (:data:`OBSERVABLES`) of the cycle through ``state`` at ``start_time``, measured as
-    :func:`fem_rod.studies.steady.shoot_cycle` measures them."""
+    :func:`fem_rod.protocols.steady.shoot_cycle` measures them."""
     family = linearisation_of(solver, scene)
     steps = max(1, int(round(scene.period / step)))
     values, _ = _observable_tangents(family, scene, [], _solvers(family, scene, [], []), state,
@@ -336,7 +336,7 @@ def _linearised_period(family, solvers, x_star, t0, dt, steps):
 
 def _observable_tangents(family, scene, parameters, solvers, x_star, state_tangents, t0, dt, steps):
     """The observables at the cycle and their derivatives along each parameter's tangent trajectory,
-    over the window :func:`fem_rod.studies.steady.shoot_cycle` measures (one period, then
+    over the window :func:`fem_rod.protocols.steady.shoot_cycle` measures (one period, then
     ``run.measure_periods``)."""
     rod, shadows = solvers
     rod.set_cycle_state(x_star, t0, dt)

@@ -62,7 +62,9 @@ import numpy as np
 import tomli_w
 from pydantic import AfterValidator, Field, PlainValidator, model_validator
 
-from fem_rod.scene import GROUP_ALIASES, SceneError, load_scene
+from fem_rod.scene import GROUP_ALIASES, SceneError
+
+from fem_rod.io.scenes import load_scene
 from fem_rod.scene.errors import is_number
 from fem_rod.scene.model import Run, Scene, StrictModel
 from fem_rod.scene.schema_errors import one_of, validated
@@ -365,7 +367,7 @@ def sweep_spec_from_dict(data: Mapping[str, Any], base_dir: str | Path = ".", na
 
 
 def override_text(name: str, value: Any) -> str:
-    """``NAME=VALUE`` with VALUE as TOML, so :func:`fem_rod.scene.load_scene` reads back the exact value."""
+    """``NAME=VALUE`` with VALUE as TOML, so :func:`fem_rod.io.scenes.load_scene` reads back the exact value."""
     return f"{name}={tomli_w.dumps({'v': value})[len('v = '):].strip()}"
 
 
@@ -379,7 +381,7 @@ def axis_values(table: Mapping[str, Any]) -> tuple:
 
 def _build_scenes(scene_path: Path, fixed: dict[str, Any], axes: tuple[Axis, ...],
                   source: str) -> tuple[Scene, PointScenes, str]:
-    from fem_rod.scene.loader import read_scene_file
+    from fem_rod.io.scenes import read_scene_file
 
     fixed_texts = [override_text(name, value) for name, value in fixed.items()]
     try:

@@ -39,7 +39,7 @@ import xarray as xr
 from fem_rod import __version__
 from fem_rod.io.files import InputFileError, atomic_write, decode_file, real_path
 from fem_rod.io.results import ResultFileError
-from fem_rod.io.scene_text import scene_difference, scene_to_toml
+from fem_rod.scene.text import scene_difference, scene_to_toml
 from fem_rod.studies.point import STATUSES, PointOutcome
 from fem_rod.studies.sweep_spec import SweepSpec
 

@@ -41,7 +41,9 @@ from pathlib import Path
 import numpy as np
 
 from fem_rod.observables.gait import bending_curvature, centre_of_mass
+from fem_rod.scene.loader import scene_from_toml_text
 from fem_rod.scene.model import Scene
+from fem_rod.scene.text import scene_to_toml
 from fem_rod.trajectory import Trajectory
 from fem_rod.viz.labels import length_label, length_unit, time_label
 
@@ -96,13 +98,12 @@ def start_animation(traj: Trajectory, scene: Scene, path: str | Path, frames: in
         raise ValueError(f"animation file {path} must end in .gif or .mp4")
     if camera not in CAMERAS:
         raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, not {camera!r}")
-    from fem_rod.io.results import write_result
-
     options = {"frames": frames, "fps": fps, "window_size": list(window_size), "camera": camera,
                "title": title if title is not None else scene.name}
     scratch = tempfile.TemporaryDirectory()
-    drawn = Trajectory(traj.s, traj.t, {name: traj[name] for name in DRAWN_FIELDS})
-    data = write_result(Path(scratch.name) / "frames.npz", scene, drawn, solver="", status="completed")
+    data = Path(scratch.name) / "frames.npz"   # what the renderer draws, for its eyes only
+    np.savez(data, s=traj.s, t=traj.t, scene=np.array(scene_to_toml(scene)),
+             **{name: traj[name] for name in DRAWN_FIELDS})
     command = [sys.executable, "-m", "fem_rod.viz.animate", str(data), str(path), json.dumps(options)]
     with open(Path(scratch.name) / "stderr.txt", "w") as errors:
         process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=errors)
@@ -417,10 +418,10 @@ class _MovieWriter:
         self._writer.close()
 
 
-if __name__ == "__main__":
-    from fem_rod.io.results import read_result
-
-    stored_scene, stored_traj, _ = read_result(sys.argv[1], required=DRAWN_FIELDS)
+if __name__ == "__main__":   # the renderer of start_animation
+    with np.load(sys.argv[1], allow_pickle=False) as stored:
+        stored_scene = scene_from_toml_text(str(stored["scene"]))
+        stored_traj = Trajectory(stored["s"], stored["t"], {name: stored[name] for name in DRAWN_FIELDS})
     given = json.loads(sys.argv[3])
     render_movie(stored_traj, stored_scene, sys.argv[2], frames=given["frames"], fps=given["fps"],
                  window_size=tuple(given["window_size"]), camera=given["camera"], title=given["title"])

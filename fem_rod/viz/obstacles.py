@@ -12,7 +12,8 @@ from typing import Optional
 
 import numpy as np
 
-from fem_rod.scene.obstacles import PEG, R_KIND, R_NX, R_NZ, R_RADIUS, R_X, R_Y, R_Z, expand
+from fem_rod.constants import PEG, R_KIND, R_NX, R_NZ, R_RADIUS, R_X, R_Y, R_Z
+from fem_rod.physics.obstacle_set import expand
 
 
 def obstacle_mesh(scene, bounds: np.ndarray, height: float, resolution: int = 24):

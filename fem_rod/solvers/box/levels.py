@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fem_rod.initial import end_positions
+from fem_rod.physics.initial import end_positions
 from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.environment import EP_OBSTACLE_SLOTS
 from fem_rod.solvers.base import require_features

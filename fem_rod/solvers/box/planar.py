@@ -19,13 +19,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fem_rod.initial import (initial_angles, initial_frame, initial_positions, initial_velocity, is_natural,
+from fem_rod.physics.initial import (initial_angles, initial_frame, initial_positions, initial_velocity, is_natural,
                              natural_curvature)
 from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.actuation import muscle_loads
 from fem_rod.physics.material import moment_component, strain_from_tension
 from fem_rod.scene.model import Scene
-from fem_rod.solvers.base import Sample, StepReport
+from fem_rod.solvers.base import StepReport
+from fem_rod.trajectory import Sample
 from fem_rod.solvers.box.obstacles import MISSED_OBSTACLE
 from fem_rod.solvers.box import planar_equations as eq
 from fem_rod.solvers.box.levels import BoxLevels
@@ -220,7 +221,7 @@ class PlanarBoxSolver(BoxLevels):
         self.time = inputs.t
         return True
 
-    # -- the periodic steady state (fem_rod.studies.steady) ------------
+    # -- the periodic steady state (fem_rod.protocols.steady) ------------
     def cycle_state(self) -> np.ndarray:
         """Both time levels (unknowns and strain) as one vector, rigid rotation removed: the newest
         level's mean angle is subtracted from every θ, so a turned crawler has the same state."""

@@ -21,14 +21,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fem_rod.initial import (initial_positions, initial_quaternions, initial_twist_rate, initial_velocity,
+from fem_rod.physics.initial import (initial_positions, initial_quaternions, initial_twist_rate, initial_velocity,
                              is_natural, natural_curvature)
 from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.actuation import muscle_loads
 from fem_rod.physics.material import moment_component, strain_from_tension
 from fem_rod.physics.rotations import C_matrices, quat_about_z
 from fem_rod.scene.model import Scene
-from fem_rod.solvers.base import Sample, StepReport
+from fem_rod.solvers.base import StepReport
+from fem_rod.trajectory import Sample
 from fem_rod.solvers.box.obstacles import MISSED_OBSTACLE
 from fem_rod.solvers.box import spatial_equations as eq
 from fem_rod.solvers.box.levels import BoxLevels

@@ -66,7 +66,6 @@ N_FIELDS = 13
 T_TAN, T_NOR, T_BIN, V_TAN, V_NOR, V_BIN, BETA0, BETA1, BETA2, BETA3, K_TAN, K_NOR, K_BIN = range(N_FIELDS)
 TENSION, VELOCITY, BETA, CURVATURE = slice(0, 3), slice(3, 6), slice(6, 10), slice(10, 13)
 TAIL_ROWS = 7   # T = 0, M = 0, |β|² = 1
-HEAD_ROWS = 6   # T = 0, M = 0
 # A box row of cell k is 7 + 13 k + i and reaches columns 13 k … 13 k + 25.
 BANDS = (TAIL_ROWS + N_FIELDS - 1, 2 * N_FIELDS - 1 - TAIL_ROWS)   # (lower, upper) = (19, 18)
 BAND_OFFSET = BANDS[0] + BANDS[1]  # A[i, j] is ab[j, BAND_OFFSET + i - j] (LAPACK layout)

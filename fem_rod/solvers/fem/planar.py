@@ -12,7 +12,7 @@ Time, Newton, ends and the shared machinery: :mod:`fem_rod.solvers.fem.stepping`
 ends fix the position dofs (and the angle dof when clamped); end forces and moments are
 point terms of the residual on the end vertices. Forms, matrix, vectors and SNES are
 built once; a step only updates constants and history arrays. The periodic steady state
-(:mod:`fem_rod.studies.steady`) reads and writes the time levels through
+(:mod:`fem_rod.protocols.steady`) reads and writes the time levels through
 :meth:`FemPlanarSolver.cycle_state`.
 """
 from __future__ import annotations
@@ -22,7 +22,7 @@ import ufl
 
 from fem_rod.forms import planar_rod as form
 from fem_rod.forms.coefficients import Scheme
-from fem_rod.initial import (end_positions, initial_angles, initial_angular_velocity, initial_positions,
+from fem_rod.physics.initial import (end_positions, initial_angles, initial_angular_velocity, initial_positions,
                              initial_velocity, natural_curvature)
 from fem_rod.physics import ends as end_conditions
 from fem_rod.scene.model import Scene
@@ -135,7 +135,7 @@ class FemPlanarSolver(FemStepping):
                 values.append(held_angle)
         self._held_values = np.array(values)
 
-    # -- the periodic steady state (fem_rod.studies.steady) ------------
+    # -- the periodic steady state (fem_rod.protocols.steady) ------------
     # The levels u_now, u_old (r, θ, N, M[, ε]) and their BDF rates, moved rigidly into the frame
     # of the newest level: centroid of its nodes at the origin, mean angle zero.
     CYCLE_LEVELS = ("u_now", "u_old", "rate_now", "rate_old")

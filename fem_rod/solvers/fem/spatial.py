@@ -21,7 +21,7 @@ import ufl
 
 from fem_rod.forms import quaternion as quat, spatial_rod as form
 from fem_rod.forms.coefficients import Scheme
-from fem_rod.initial import (end_positions, initial_angular_velocity, initial_positions, initial_quaternions,
+from fem_rod.physics.initial import (end_positions, initial_angular_velocity, initial_positions, initial_quaternions,
                              initial_twist_rate, initial_velocity, natural_curvature)
 from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.rotations import C_matrices

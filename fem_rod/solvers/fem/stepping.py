@@ -34,7 +34,8 @@ from fem_rod.forms.coefficients import EndLoad, ExternalLoads, Inertia, Material
 from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.actuation import muscle_loads
 from fem_rod.physics.environment import environment_of
-from fem_rod.solvers.base import Sample, StepReport
+from fem_rod.solvers.base import StepReport
+from fem_rod.trajectory import Sample
 from fem_rod.solvers.fem import compat, snes as newton
 from fem_rod.solvers.fem.environment import FemEnvironment
 from fem_rod.solvers.sampling import complete_sample
@@ -213,7 +214,7 @@ class FemStepping:
             compat.replace_rows(b, self._held_rows, x.getValues(self._held_rows) - self._held_values)
         self.timers["residual"] += wallclock.perf_counter() - started
 
-    def _assemble_jacobian(self, snes, x, A, P) -> None:
+    def _assemble_jacobian(self, snes, x, A, _preconditioner) -> None:
         started = wallclock.perf_counter()
         self._load(x)
         if self.environment is not None:

@@ -2,7 +2,7 @@
 
 * ``finite``: from rest for ``run.periods`` periods, observables over the last
   ``run.measure_periods`` (a transient may still be under way: ``steady`` says);
-* ``steady``: the limit cycle itself (:mod:`fem_rod.studies.steady`), started
+* ``steady``: the limit cycle itself (:mod:`fem_rod.protocols.steady`), started
   from ``run.periods`` of transient, measured over ``run.measure_periods`` on
   the cycle, with the period-map residual.
 
@@ -38,7 +38,7 @@ def measure_run(scene: Scene, solver: str, progress: bool = False, log_steps: bo
     """``scene`` under ``scene.run.protocol``; ``start``: a nearby scene's cycle (steady protocol);
     ``checkpoint``: a file that a finite run saves to and resumes from."""
     if scene.run.protocol == "steady":
-        from fem_rod.studies.steady import periodic_steady_state
+        from fem_rod.protocols.steady import periodic_steady_state
 
         steady = periodic_steady_state(scene, solver, progress=progress, start=start)
         data = summary(steady.result, steady.gait)

@@ -1,7 +1,7 @@
 """The report ``docs/reproduction.md``, written from the data files of the reproduction study.
 
 Nothing here computes a simulation: every number, table and verdict of the report
-comes from the sweep files, JSON files and manifest that :mod:`fem_rod.studies.reproduction`
+comes from the sweep files, JSON files and manifest that :mod:`fem_rod.paper.reproduction`
 wrote. The prose is the template ``demos/reproduction/report_template.md``; its
 ``${name}`` placeholders are filled from the data (:class:`string.Template`, so a
 missing value is an error, never a blank). Each statement of the prose that the
@@ -22,8 +22,8 @@ from typing import Callable
 
 import numpy as np
 
-from fem_rod.studies import paper
-from fem_rod.studies.reproduction import MANIFEST, REPO, STUDIES, read_manifest
+from fem_rod.paper import studies as paper
+from fem_rod.paper.reproduction import MANIFEST, REPO, STUDIES, read_manifest
 
 TEMPLATE = REPO / "demos" / "reproduction" / "report_template.md"
 REPORT = "reproduction.md"
@@ -208,7 +208,7 @@ class Report:
 
     # .. setup and provenance .........................................................................
     def setup(self) -> None:
-        from fem_rod.scene import load_scene
+        from fem_rod.io.scenes import load_scene
 
         scene = load_scene(paper.NOMINAL)
         n = scene.numerics

@@ -12,7 +12,7 @@ periods from rest) and ``steady`` (the limit cycle; the steady points follow it 
 continuation along α~ where α~ is an axis). So each runs in parallel, resumes after
 an interruption and stores labelled arrays in one file. The scripts in
 ``demos/paper/`` call these functions and write figures and data;
-``fem-rod reproduce`` (:mod:`fem_rod.studies.reproduction`) runs them all.
+``fem-rod reproduce`` (:mod:`fem_rod.paper.reproduction`) runs them all.
 """
 from __future__ import annotations
 
@@ -100,7 +100,7 @@ def sensitivity_specs(out: Path, fixed: Optional[dict] = None,
 
     The limit cycles start cold at every point (no continuation): α~ jumps from 0.05 to 30.
     """
-    from fem_rod.scene import load_scene
+    from fem_rod.io.scenes import load_scene
 
     base = load_scene(NOMINAL, [override_text(k, v) for k, v in (fixed or {}).items()])
     nominal = {"kappa2": base.ground.kappa2, "Q": base.actuation.amplitude, "EI": base.body.EI}
@@ -295,7 +295,7 @@ def plot_sensitivity(datasets: dict, path: Path, elasticities: Optional[dict] = 
 
 
 def region_scene(region: Region, protocol: str, overrides=()):
-    from fem_rod.scene import load_scene
+    from fem_rod.io.scenes import load_scene
 
     return load_scene(NOMINAL, [f"alpha={region.alpha}", f"kappa1={region.kappa1}", f"protocol={protocol}",
                                 *overrides])

@@ -1,10 +1,10 @@
 """The reproduction study behind ``docs/reproduction.md``: every study in one command, with a manifest.
 
 ``fem-rod reproduce`` (:mod:`fem_rod.cli.reproduce`) runs :func:`run_studies` and then
-writes the report (:mod:`fem_rod.studies.reproduction_report`). The studies
+writes the report (:mod:`fem_rod.paper.report`). The studies
 (:data:`STUDIES`, selectable by name):
 
-* the paper's studies (:mod:`fem_rod.studies.paper`): ``slice``, ``maps``, ``regions``,
+* the paper's studies (:mod:`fem_rod.paper.studies`): ``slice``, ``maps``, ``regions``,
   ``sensitivity``;
 * the cross-checks of the two solvers, ``solvers``;
 * the hypotheses for the failed claims (MODEL.md §10): ``protocol`` (a), ``actuation``
@@ -12,7 +12,7 @@ writes the report (:mod:`fem_rod.studies.reproduction_report`). The studies
   ``sensitivity_kappa0`` (the claim Q1 on the κ1 = 0 line).
 
 Their sweep specs are ``demos/reproduction/specs/*.toml`` (the protocol is an axis of
-each) and the functions of :mod:`fem_rod.studies.paper`. Data go to one directory
+each) and the functions of :mod:`fem_rod.paper.studies`. Data go to one directory
 (default ``demos/reproduction/data``): the sweep files (netCDF), a few JSON files and
 ``manifest.json``, which records for every study the code it was computed with (the
 git commit, uncommitted changes, and a fingerprint of the source files that can change
@@ -43,7 +43,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from fem_rod.io.results import atomic_write
-from fem_rod.studies import paper
+from fem_rod.paper import studies as paper
 
 REPO = Path(__file__).resolve().parents[2]
 SPECS = REPO / "demos" / "reproduction" / "specs"
@@ -57,7 +57,7 @@ MANIFEST_FORMAT = "fem_rod-reproduction-manifest-1"
 # the forms, the scenes and the specs. A change elsewhere (docs, tests, the report's prose)
 # keeps the data valid.
 FINGERPRINT_PATHS = ("fem_rod", "forms", "demos/scenes", "demos/reproduction/specs", "pyproject.toml")
-FINGERPRINT_EXCLUDED = ("fem_rod/cli", "fem_rod/viz", "fem_rod/studies/reproduction_report.py")
+FINGERPRINT_EXCLUDED = ("fem_rod/cli", "fem_rod/viz", "fem_rod/paper/report.py")
 PACKAGES = ("numpy", "scipy", "numba", "xarray", "matplotlib", "pydantic", "fenics-dolfinx", "petsc4py",
             "fenics-ufl", "fenics-ffcx", "mpi4py", "dask", "distributed")
 
@@ -157,7 +157,7 @@ def mirror_check(alpha: float, kappa1: float, dt: Optional[float] = None) -> dic
     by 180°: relabelled ``s → 1 - s`` they are one motion, ``r'(s) = r(1 - s) - (1, 0)``."""
     from fem_rod.observables.gait import bending_curvature
     from fem_rod.protocols import measure_run
-    from fem_rod.scene import load_scene
+    from fem_rod.io.scenes import load_scene
 
     common = [f"alpha={alpha}", f"kappa1={kappa1}", "protocol=\"finite\""] + ([f"dt={dt}"] if dt else [])
     forward = measure_run(load_scene(paper.NOMINAL, common), "box")

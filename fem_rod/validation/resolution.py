@@ -43,7 +43,7 @@ MIN_SAMPLES_PER_PERIOD = 8
 MIN_CELLS_PER_WAVE = 3
 
 
-FLOATS_PER_NODE = 35         # the nodal fields of a sample (fem_rod.solvers.base.SAMPLE_FIELDS)
+FLOATS_PER_NODE = 35         # the nodal fields of a sample (fem_rod.trajectory.SAMPLE_FIELDS)
 MAX_MEMORY_BYTES = 16 * 1024 ** 3
 
 
