@@ -11,6 +11,7 @@ the FD round-off (1e-13 / 1e-5, times the cycle's conditioning) is below 1e-6.
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from types import SimpleNamespace
@@ -114,14 +115,33 @@ def test_the_polished_cycle_is_periodic_to_the_sensitivity_tolerance(nominal_cyc
     assert exact.values["stride"] < 0   # the nominal crawler moves against the wave (MODEL.md §10)
 
 
-def test_elasticities_are_p_over_f_times_the_derivative(nominal_cycle):
+LOG_STEP = 2e-3   # relative step of the two separate runs of the elasticity checks
+LOG_TOL = 2e-5    # absolute, on p/f df/dp (see test_elasticities_match_log_differences_of_two_separate_steady_runs)
+
+
+def _log_difference(plus: float, minus: float) -> float:
+    """d ln f / d ln p from f at p (1 + LOG_STEP) and p (1 - LOG_STEP)."""
+    return math.log(plus / minus) / math.log((1.0 + LOG_STEP) / (1.0 - LOG_STEP))
+
+
+def test_elasticities_match_log_differences_of_two_separate_steady_runs(nominal_cycle):
+    """elasticity_f = d ln f / d ln p, against the central difference of ln f over two steady runs of their
+    own at Q~ (1 ± h), h = 2e-3 (each shot to the protocol's periodicity residual 1e-8 from the base cycle).
+    The difference's error: truncation O(h²) (measured at h = 1e-2: <= 6e-6 on every observable here but the
+    efficiency, so <= 3e-7 at 2e-3) plus the cycles' residual 1e-8 over 2h (~3e-6); measured <= 4e-7. LOG_TOL
+    = 2e-5 is 1e-4 of the elasticities (0.04-0.14): a derivative 1e-4 off, or one of p, f or the sign
+    wrong, fails."""
     scene, steady, exact = nominal_cycle
     out = exact.to_dict()
-    entry = out["alpha"]
-    assert entry["value"] == 0.1
-    assert entry["elasticity_stride"] == pytest.approx(0.1 / exact.values["stride"] * entry["dstride"], rel=1e-12)
-    assert set(out) == set(PARAMETERS)
-    assert all(entry["d" + k] is not None and np.isfinite(entry["d" + k]) for k in ("stride", "efficiency"))
+    assert set(out) == set(PARAMETERS) and out["Q"]["value"] == 66.0
+    sides = [periodic_steady_state(load_scene(NOMINAL, COARSE + [f"Q={66.0 * (1.0 + sign * LOG_STEP)!r}"]),
+                                   start=steady.state) for sign in (1.0, -1.0)]
+    assert all(side.converged and side.residual <= 1e-8 for side in sides)
+    for observable in ("stride", "speed", "efficiency", "shape_ratio"):
+        fd = _log_difference(*(getattr(side.gait, observable) for side in sides))
+        assert out["Q"]["elasticity_" + observable] == pytest.approx(fd, abs=LOG_TOL), observable
+    assert all(entry["d" + k] is not None and np.isfinite(entry["d" + k])
+               for entry in out.values() for k in ("stride", "efficiency"))
 
 
 def test_parameter_names_follow_set_and_bad_names_are_all_reported():
@@ -161,8 +181,17 @@ def test_run_prints_sensitivities_in_its_json():
     data = json.loads(done.stdout)
     entry = data["sensitivities"]["alpha"]
     assert {"dstride", "defficiency", "elasticity_stride"} <= set(entry)
-    assert entry["elasticity_stride"] == pytest.approx(0.1 * entry["dstride"] / data["stride"], rel=1e-6)
     assert data["sensitivity_cycle_residual"] <= 1e-11
+    # against two separate steady runs (cold starts) at alpha (1 ± h): see LOG_TOL
+    sides = [json.loads(fem_rod_in_this_process("run", NOMINAL, "--protocol", "steady", "--json",
+                                                *[f"--set={s}" for s in COARSE],
+                                                f"--set=alpha={0.1 * (1.0 + sign * LOG_STEP)!r}").stdout)
+             for sign in (1.0, -1.0)]
+    assert all(side["steady"] and side["periodicity_residual"] <= 1e-8 for side in sides)
+    assert entry["dstride"] == pytest.approx((sides[0]["stride"] - sides[1]["stride"]) / (0.2 * LOG_STEP), rel=5e-4)
+    for observable in ("stride", "efficiency", "shape_ratio"):
+        fd = _log_difference(sides[0][observable], sides[1][observable])
+        assert entry["elasticity_" + observable] == pytest.approx(fd, abs=LOG_TOL), observable
 
 
 @pytest.mark.parametrize("args, message", [
