@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.integrate import cumulative_trapezoid
 
 from fem_rod.observables import kymographs, measure_gait
 from fem_rod.solvers.base import SAMPLE_FIELDS
@@ -89,11 +90,38 @@ def test_period_doubling_is_detected():
     assert gait.periodicity_residuals[1] > 0.5 and gait.periodicity_residuals[2] < 1e-12
 
 
-def test_kymographs_cover_the_last_period():
-    traj, _ = serpentine()
+def curvature_wave(periods=4, samples=50):
+    """A body whose curvature is the travelling wave κ(s, t) = A(t) cos 2π(s - t), A(t) = 4 (1 + t/10)
+    growing so that each period differs: tangent angle θ = ∫ κ ds exact at the nodes, positions its
+    integral, Ω = (dθ/ds) b by second-order differences along s (a solver's discrete curvature: error
+    h²/6 |θ'''| inside, h²/3 |θ'''| at the ends, θ''' = -A (2π)² cos); the ground force
+    F = (cos 2π(s - t), 1/2, 0)."""
+    t = np.linspace(0.0, periods, periods * samples + 1)
+    amplitude = 4.0 * (1.0 + 0.1 * t)[:, None]
+    phase = 2 * np.pi * (S[None, :] - t[:, None])
+    angle = amplitude / (2 * np.pi) * (np.sin(phase) + np.sin(2 * np.pi * t)[:, None])
+    f = empty(t)
+    f["tangent"][..., 0], f["tangent"][..., 1] = np.cos(angle), np.sin(angle)
+    f["normal"][..., 0], f["normal"][..., 1] = -np.sin(angle), np.cos(angle)
+    f["r"][..., :2] = cumulative_trapezoid(f["tangent"][..., :2], S, axis=1, initial=0.0)
+    f["Omega"][..., 2] = np.gradient(angle, S, axis=1, edge_order=2)
+    f["F"][..., 0], f["F"][..., 1] = np.cos(phase), 0.5
+    return Trajectory(S, t, f)
+
+
+def test_kymographs_reproduce_a_prescribed_curvature_wave_over_the_last_period():
+    traj = curvature_wave()
     k = kymographs(traj, period=1.0, direction=[-1.0, 0.0, 0.0])
-    assert k.t[0] == pytest.approx(3.0) and k.t[-1] == pytest.approx(4.0)
+    assert k.t[0] == pytest.approx(3.0) and k.t[-1] == pytest.approx(4.0) and k.t.size == 51
+    amplitude = 4.0 * (1.0 + 0.1 * k.t)[:, None]
+    phase = 2 * np.pi * (k.s[None, :] - k.t[:, None])
     assert k.curvature.shape == (k.t.size, S.size) and k.ground_force.shape == k.curvature.shape
+    h = S[1] - S[0]
+    bound = h ** 2 / 2 * amplitude.max() * (2 * np.pi) ** 2     # 2.8e-3, 5e-4 of A; measured 1.84e-3 (the ends)
+    np.testing.assert_allclose(k.curvature, amplitude * np.cos(phase), rtol=0, atol=bound)
+    np.testing.assert_allclose(k.ground_force, -np.cos(phase), rtol=0, atol=1e-14)   # F along -x
+    sideways = kymographs(traj, period=1.0, direction=[0.0, 1.0, 0.0])
+    np.testing.assert_allclose(sideways.ground_force, 0.5, rtol=0, atol=1e-14)
 
 
 def test_too_short_a_record_is_an_error():
