@@ -40,18 +40,34 @@ def _sidewind(phase: float) -> tuple[np.ndarray, dict]:
     return velocity, axis, contact_observables(traj, scene)["contact"]
 
 
+# References: the box at N = 30, 60, 120 with dt = T/50, T/100, T/200 (4 periods, measured over the last
+# two), extrapolated (Richardson, with the observed order); the tolerance is 1.5 times the measured
+# error of the test's own discretisation (N = 30, T/50) against that reference.
+#                               N = 30, T/50   60, T/100   120, T/200   reference (order)   error at 30
+#   speed, lag -π/2 (L/T)          0.63411      0.63662     0.63728      0.6375 (1.9)       -0.0034
+#   speed, lag +π/2                0.63333      0.63577     0.63639      0.6366 (2.0)       -0.0033
+#   v_y, lag -π/2                 -0.54849     -0.54227    -0.53990     -0.5384 (1.4)       -0.0101
+#   lifted fraction, lag -π/2      0.71993      0.73025     0.73153      0.7317 (3.0)       -0.0118
+#   speed, no lag                  0.02051      0.01391     0.01239      0.0119 (2.1)       +0.0086
+#   lifted fraction, no lag        0.01604      0.01699     0.01717      0.0172 (2.4)       -0.0012
+# (At N = 30 the speed alone moves by 0.4 % from T/50 to T/200, the direction of the velocity by about 2°.)
+
+
 @pytest.mark.slow
 def test_the_phase_lag_carries_the_body_sideways_and_its_sign_the_direction():
     lag, lag_axis, lag_contact = _sidewind(-math.pi / 2)
     opposite, _, _ = _sidewind(math.pi / 2)
     in_phase, _, in_phase_contact = _sidewind(0.0)
     speed = np.linalg.norm(lag)
-    assert speed > 0.3                                           # L per period (T = 1)
-    assert abs(lag @ lag_axis) < 0.3 * speed and lag[1] < 0      # across the body's own axis (measured 82°)
+    assert speed == pytest.approx(0.6375, abs=0.005)             # L per period (T = 1)
+    assert lag[1] == pytest.approx(-0.5384, abs=0.015)
+    assert abs(lag @ lag_axis) < 0.3 * speed                     # across the body's own axis (measured 82°)
     # the mirror image (about the x-z plane: κ_b -> -κ_b, that is the opposite lag half a period
-    # later, so the start differs and the two agree only as the start is forgotten)
-    assert opposite[1] == pytest.approx(-lag[1], rel=0.05)
+    # later, so the start differs and the two agree only as the start is forgotten: 1.7 % in v_y
+    # at N = 30, 1.5 % at N = 120, T/200)
+    assert np.linalg.norm(opposite) == pytest.approx(0.6366, abs=0.005)
+    assert opposite[1] == pytest.approx(-lag[1], rel=0.03)
     assert opposite[0] == pytest.approx(lag[0], abs=0.1 * speed)
-    assert 0.2 < lag_contact["lifted_fraction"] < 0.9            # it lifts part of itself
-    assert np.linalg.norm(in_phase) < 0.1 * speed                # no lag: hardly any motion
-    assert in_phase_contact["lifted_fraction"] < 0.05            # and it stays on the ground
+    assert lag_contact["lifted_fraction"] == pytest.approx(0.7317, abs=0.018)     # it lifts part of itself
+    assert np.linalg.norm(in_phase) == pytest.approx(0.0119, abs=0.013)          # no lag: hardly any motion
+    assert in_phase_contact["lifted_fraction"] == pytest.approx(0.0172, abs=0.002)   # and it stays down
