@@ -113,3 +113,19 @@ def fem_rod_in_this_process(*args, env=None, cwd=None):
     done = subprocess.CompletedProcess(["fem-rod", *map(str, args)], code, out.getvalue(), err.getvalue())
     assert "Traceback" not in done.stderr, done.stderr
     return done
+
+
+@pytest.fixture
+def saved_figures(monkeypatch) -> list:
+    """Every matplotlib Figure saved while the test runs, in order (the code's own figure objects, still
+    holding their axes after ``plt.close``), for tests that check what a figure draws."""
+    from matplotlib.figure import Figure
+
+    saved, real = [], Figure.savefig
+
+    def savefig(self, *args, **kwargs):
+        saved.append(self)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    return saved
