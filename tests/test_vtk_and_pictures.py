@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.integrate import trapezoid
 
 from fem_rod.cli import main
 from fem_rod.io.results import read_result
@@ -125,15 +126,91 @@ def test_vtk_and_animation_in_3d(tmp_path, solver):
     assert np.ptp(last.points[:, 2]) > 1e-3                                  # it has left the plane
     np.testing.assert_allclose(last.points, traj["r"][index], atol=1e-6)
     assert main(["animate", str(tmp_path / "result.npz"), "--frames", "4"]) == 0
-    assert iio.imread(tmp_path / "body.gif", index=None).shape[0] == 4
+    frames = iio.imread(tmp_path / "body.gif", index=None)[..., :3].astype(int)
+    assert frames.shape == (4, 600, 800, 3)
+    # the drawing, without the text above and below and the colour bar on the right
+    drawing = frames[:, 40:560, :640]
+    dot = np.all(drawing < 80, axis=-1)                      # the head's black dot (and the short path)
+    assert (dot.sum(axis=(1, 2)) > 100).all()
+    where = [np.argwhere(d).mean(axis=0) for d in dot]
+    assert np.linalg.norm(where[-1] - where[0]) > 20         # pixels: the tumbling head moved
+    # the tube is coloured by its curvature: grey while the rod is straight (t = 0), red and blue once bent
+    coloured = (np.abs(drawing[..., 0] - drawing[..., 2]) > 60).sum(axis=(1, 2))
+    assert coloured[0] < 20 and coloured[-1] > 1000 and np.all(np.diff(coloured) >= 0)   # measured 0, 0, 1799, 3783
+
+
+# The demo scenes' VTK series, read back against the run and against what each scene is known to do.
+# Sampling: every 20th of the tumbling rod's 201 samples, every 5th of the crawler's 51, every load step of
+# the static cantilevers.
+VTK_EVERY = {"tumbling_rod_3d": 20, "crawler_out_of_plane_3d": 5, "bent_cantilever_3d": 1,
+             "cantilever_end_moment": 1, "cantilever_tip_load": 1}
+VTK_FIELDS = {"Omega": "Omega", "moment": "M", "tension": "T", "velocity": "V", "friction": "F", "torque": "Q",
+              "strain": "eps"}          # VTK point data -> result.npz field
+MATTIASSON = {1.0: (0.05643, 0.30172), 2.0: (0.16064, 0.49346), 5.0: (0.38763, 0.71379), 10.0: (0.55500, 0.81061)}
+BEND_TIP = np.array([-23.5585, -13.6040, 53.4718]) / (100.0 * np.pi / 4)   # the shooting (tests/test_ends_and_loads)
+
+
+def _scene_physics(name, solver, series, data):
+    """What each scene does, from the VTK files alone (tolerances: 2-4 times the error measured at the
+    scene's N = 41 or 50)."""
+    times = np.array([t for t, _ in series])
+    points = np.array([mesh.points for _, mesh in series])
+    s = series[0][1].point_data["s"]
+    centre = trapezoid(points, s, axis=1)
+    if name == "tumbling_rod_3d":          # free, no load: the centre of mass flies at the initial velocity
+        drift = centre - centre[0] - np.outer(times, [0.2, 0.0, 0.1])
+        assert np.abs(drift).max() < 5e-4                   # measured 1.2e-4 box, 1.5e-4 FEM
+        assert np.ptp(points[:, :, 2]) > 0.05               # it flexes and tumbles out of the plane
+    elif name == "crawler_out_of_plane_3d":   # the period's stride is the centre's displacement
+        assert np.linalg.norm(centre[-1] - centre[0]) == pytest.approx(abs(data["stride"]), rel=1e-9)
+        assert data["stride"] < 0                           # against the wave, as the planar crawler
+    elif name == "bent_cantilever_3d":     # Bathe-Bolourchi's bend under its tip load
+        assert points[0, -1] == pytest.approx([np.sin(np.pi / 4) * 4 / np.pi, (1 - np.cos(np.pi / 4)) * 4 / np.pi, 0],
+                                              abs=1e-12)
+        tolerance = {"box": 2e-4, "fem": 6e-5}[solver]      # L; measured 9e-5 box, 2e-5 FEM (0.007, 0.0017 in)
+        np.testing.assert_allclose(points[-1, -1] - points[0, -1], BEND_TIP, rtol=0, atol=tolerance)
+    elif name == "cantilever_end_moment":  # the moment λ 2π EI/L bends it uniformly: Ω_b = 2π λ, a circle at λ = 1
+        curvature = np.array([mesh.point_data["curvature"] for _, mesh in series])
+        np.testing.assert_allclose(curvature, 2 * np.pi * times[:, None] * np.ones_like(s), rtol=0, atol=1e-10)
+        radius = 1.0 / (2 * np.pi)
+        gap = {"box": 5e-3, "fem": 1e-6}[solver]            # measured: 1.6e-3 box, 4.5e-8 FEM
+        assert np.abs(np.linalg.norm(points[-1] - [0.0, radius, 0.0], axis=1) - radius).max() < gap
+    else:                                  # Mattiasson's elastica at P L²/EI = 10 λ
+        tolerance = {"box": 5e-4, "fem": 2e-5}[solver]      # measured: 1.5e-4 box, 4.3e-6 FEM
+        checked = 0
+        for t, tip in zip(times, points[:, -1]):
+            if round(10 * t, 9) in MATTIASSON:
+                u, w = MATTIASSON[round(10 * t, 9)]
+                np.testing.assert_allclose(tip, [1 - u, -w, 0.0], rtol=0, atol=tolerance)
+                checked += 1
+        assert checked == 4
 
 
 @pytest.mark.parametrize("name", ["tumbling_rod_3d", "crawler_out_of_plane_3d", "bent_cantilever_3d",
                                   "cantilever_end_moment", "cantilever_tip_load"])
 @pytest.mark.parametrize("solver", SOLVERS)
-def test_demo_scenes_run(name, solver, capsys):
+def test_demo_scenes_write_vtk_series_of_the_run_and_of_their_physics(name, solver, tmp_path, capsys):
     import json
 
+    every = VTK_EVERY[name]
     assert main(["run", str(SCENES / f"{name}.toml"), "--solver", solver, "--json", "--periods", "1",
-                 "--set", "run.measure_periods=1"]) == 0
-    assert json.loads(capsys.readouterr().out)["status"] == "completed"
+                 "--set", "run.measure_periods=1", "--out", str(tmp_path), "--vtk", "--vtk-every", str(every)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "completed" and data["vtk"] == str(tmp_path / "vtk" / "body.pvd")
+    scene, traj, _ = read_result(tmp_path / "result.npz")
+    series = read_pvd(tmp_path / "vtk" / "body.pvd")
+    sampled = np.arange(0, traj.t.size, every)
+    assert len(series) == sampled.size == len(list((tmp_path / "vtk").glob("body_*.vtp")))
+    np.testing.assert_array_equal([t for t, _ in series], traj.t[sampled])
+    assert traj.t[-1] == pytest.approx(1.0) and series[-1][0] == pytest.approx(1.0)   # the last sample is in it
+    n = scene.numerics.N
+    for index, (_, mesh) in zip(sampled, series):
+        assert mesh.n_points == n and mesh.n_cells == 1
+        np.testing.assert_allclose(mesh.points, traj["r"][index], rtol=0, atol=1e-6)   # float32 would do
+        for label, field in VTK_FIELDS.items():
+            assert mesh.point_data[label].shape == traj[field][index].shape == ((n, 3) if field != "eps" else (n,))
+            np.testing.assert_array_equal(mesh.point_data[label], traj[field][index])
+        np.testing.assert_array_equal(mesh.point_data["s"], traj.s)
+        np.testing.assert_array_equal(mesh.point_data["radius"], np.full(n, scene.body.radius))
+        assert mesh.point_data["curvature"].shape == (n,)
+    _scene_physics(name, solver, series, data)
