@@ -113,10 +113,6 @@ def test_damped_wall_impact_restitution_matches_the_contact_ode(damping):
 
 
 def test_peg_overrides_set_every_lattice():
-
-
-
-
     scene = load_scene(SCENES / "peg_array.toml", ["peg_spacing=0.3", "peg_radius=0.05"])
     lattice = scene.environment.obstacles.lattices[0]
     assert (lattice.spacing, lattice.radius) == (0.3, 0.05)
@@ -216,11 +212,23 @@ def test_run_json_reports_contacts_and_vtk_writes_the_obstacles(tmp_path, capsys
     assert first["obstacle"].startswith("lattices[0] peg at [")
     assert first["peak_force"] >= max(c["peak_force"] for c in contacts["contacts"]) and first["time_in_contact"] > 0
     assert first["peak_normal_force"] > 0 and first["peak_friction_force"] > 0      # μ = 0.1 at the pegs
-    import pyvista as pv
+    # the pegs drawn: the lattice's, where the body went; the contacts reported: the ones the run shows
+    from fem_rod.io.results import read_result
 
-    mesh = pv.read(out / "vtk" / "obstacles.vtp")
-    drawn = np.unique(mesh.cell_data["obstacle"])
-    assert set(c["index"] for c in contacts["contacts"]) <= set(drawn.tolist()) and drawn.size < 1960
+    _, trajectory, _ = read_result(out / "result.npz")
+    drawn = _assert_pegs_drawn_where_the_body_went(out / "vtk" / "obstacles.vtp", trajectory["r"])
+    assert len(drawn) < 1960
+    weights = _time_weights(trajectory.t)
+    touching = {j: _touching(trajectory["r"], centre) for j, centre in drawn.items()}
+    assert sum(flags.any() for flags in touching.values()) == contacts["touched"]
+    assert contacts["fraction_in_contact"] == pytest.approx(
+        np.any(list(touching.values()), axis=0) @ weights / trajectory.t[-1], rel=1e-9)
+    for contact in contacts["contacts"]:
+        centre = drawn[contact["index"]]
+        named = contact["obstacle"].removeprefix("lattices[0] peg at [").removesuffix("]").split(", ")
+        assert [float(x) for x in named] == pytest.approx(centre, abs=1e-5)
+        assert contact["time_in_contact"] == pytest.approx(touching[contact["index"]] @ weights, rel=1e-9)
+        assert contact["peak_force"] >= contact["mean_force"] * trajectory.t[-1] / contact["time_in_contact"] * 0.999
 
 
 @pytest.mark.slow
@@ -237,6 +245,71 @@ def test_peg_array_scene_locks_to_the_lattice():
     assert gait.stride == pytest.approx(lock, rel=1e-3)            # measured: 4e-5 (box, default numerics)
     contacts = obstacle_contacts(scene, result.trajectory, at_cells=True)
     assert contacts["fraction_in_contact"] > 0.5 and contacts["touched"] > 50
+
+
+PEG_SPACING, PEG_RADIUS, PEG_HEIGHT = 0.25, 0.04, 0.1      # demos/scenes/peg_array.toml; obstacles.vtp's height
+
+
+def _drawn_pegs(path) -> dict:
+    """{obstacle index: (centre x, y; radius)} of the cylinders in ``obstacles.vtp``, from their vertices:
+    each must stand on z = 0 with the height of the drawing, every vertex on one circle."""
+    import pyvista as pv
+
+    mesh = pv.read(path)
+    pegs = {}
+    for j in np.unique(mesh.cell_data["obstacle"]):
+        cylinder = mesh.extract_cells(np.flatnonzero(mesh.cell_data["obstacle"] == j))
+        points = np.asarray(cylinder.points, dtype=float)
+        centre = 0.5 * (points[:, :2].min(axis=0) + points[:, :2].max(axis=0))
+        distances = np.hypot(*(points[:, :2] - centre).T)
+        assert np.ptp(distances) < 1e-6 and set(np.round(points[:, 2], 6)) == {0.0, PEG_HEIGHT}, j
+        pegs[int(j)] = (centre, float(distances.mean()))
+    return pegs
+
+
+def _hex_lattice(bounds, spacing=PEG_SPACING, region=((-32.0, -1.5), (3.0, 1.5))) -> np.ndarray:
+    """The peg_array lattice written out: rows y = (j + 1/2) a √3/2 (cell_offset [0, 0.5]: the x axis midway
+    between two rows), x = (j + 1/2) a/2 + i a, inside ``region``; the centres whose peg meets ``bounds``."""
+    (x0, y0), (x1, y1) = bounds
+    height = spacing * math.sqrt(3) / 2
+    centres = []
+    for j in range(-20, 21):
+        y = (j + 0.5) * height
+        for i in range(-200, 40):
+            x = (j + 0.5) * spacing / 2 + i * spacing
+            inside = region[0][0] <= x <= region[1][0] and region[0][1] <= y <= region[1][1]
+            meets = x0 - PEG_RADIUS <= x <= x1 + PEG_RADIUS and y0 - PEG_RADIUS <= y <= y1 + PEG_RADIUS
+            if inside and meets:
+                centres.append((x, y))
+    return np.array(centres)
+
+
+def _assert_pegs_drawn_where_the_body_went(path, positions):
+    """obstacles.vtp holds every peg of the lattice within 0.25 L of the body's path (the drawing's
+    margin), and no other, each at its centre with the scene's radius; returns {index: centre}."""
+    pegs = _drawn_pegs(path)
+    xy = positions[..., :2].reshape(-1, 2)
+    expected = _hex_lattice((xy.min(axis=0) - 0.25, xy.max(axis=0) + 0.25))
+    centres = np.array([centre for centre, _ in pegs.values()])
+    assert len(pegs) == len(expected) > 10
+    order = np.lexsort(centres.T), np.lexsort(expected.T)
+    np.testing.assert_allclose(centres[order[0]], expected[order[1]], rtol=0, atol=1e-6)   # float32 vertices
+    assert [radius for _, radius in pegs.values()] == pytest.approx([PEG_RADIUS] * len(pegs), abs=1e-6)
+    return {j: centre for j, (centre, _) in pegs.items()}
+
+
+def _touching(positions, centre, smoothing=1e-3, body_radius=0.02):
+    """Per sample: whether some cell mean of the body (the box's contact points) is within TOUCH δ of the
+    peg's surface (the contact observables' definition of contact, docs/obstacles.md §8)."""
+    from fem_rod.observables.obstacles import TOUCH
+
+    cells = 0.5 * (positions[:, 1:, :2] + positions[:, :-1, :2])
+    gaps = np.hypot(*(cells - centre).transpose(2, 0, 1)) - PEG_RADIUS - body_radius
+    return gaps.min(axis=1) < TOUCH * smoothing
+
+
+def _time_weights(t):
+    return np.concatenate([[0.0], 0.5 * np.diff(t)]) + np.concatenate([0.5 * np.diff(t), [0.0]])
 
 
 # -- the FEM solver: the same law through the UFL twin (one compiled planar variant with obstacles) ----
@@ -286,12 +359,30 @@ def test_environments_demo_runs_and_writes_its_files(tmp_path):
     completed = subprocess.run([sys.executable, str(REPO / "demos" / "environments.py")], capture_output=True,
                                text=True, env=env, timeout=600)
     assert completed.returncode == 0, completed.stderr
-    lines = completed.stdout.splitlines()
+    from scipy.integrate import trapezoid
+
+    from fem_rod.io.vtk import read_pvd
+
+    lines, strides = completed.stdout.splitlines(), {}
     for name in ("nominal", "slope", "friction_patch", "swimming_rft", "peg_array", "sidewinding_3d"):
-        assert any(line.startswith(name) and " box " in line for line in lines), name
-        assert (tmp_path / name / "body.pvd").exists()
-    assert (tmp_path / "peg_array" / "obstacles.vtp").exists()
-    assert sum(line.strip().startswith(("0.20", "0.25", "0.40")) for line in lines) == 3
+        (row,) = [line.split() for line in lines if line.startswith(name + " ") and " box " in line]
+        # the series: every 5th sample of 2 periods; its body's centre moved over the last period by the stride
+        dt = load_scene(SCENES / f"{name}.toml").numerics.dt
+        series = read_pvd(tmp_path / name / "body.pvd")
+        times = np.array([t for t, _ in series])
+        np.testing.assert_allclose(times, 5 * dt * np.arange(int(round(2 / dt)) // 5 + 1), rtol=0, atol=1e-9)
+        centre = {round(t, 9): trapezoid(mesh.points, mesh.point_data["s"], axis=0) for t, mesh in series}
+        assert float(row[2]) == pytest.approx(-np.linalg.norm(centre[2.0] - centre[1.0]), abs=6e-5), name
+        if name == "peg_array":
+            positions = np.array([mesh.points for _, mesh in series])
+            _assert_pegs_drawn_where_the_body_went(tmp_path / name / "obstacles.vtp", positions)
+        strides[name] = row[2]
+    spacings = {row[0]: row for row in (line.split() for line in lines) if row[0] in ("0.20", "0.25", "0.40")}
+    assert len(spacings) == 3 and spacings["0.25"][1] == strides["peg_array"]     # the scene's own spacing
+    in_contact = {spacing: float(row[3].rstrip("%")) for spacing, row in spacings.items()}
+    assert int(spacings["0.20"][2]) > int(spacings["0.25"][2]) > 0 and in_contact["0.20"] > in_contact["0.25"] > 0
+    # 0.4 L apart the pegs stand clear of the body's path: no contact, and the flat ground's stride
+    assert spacings["0.40"][2:4] == ["0", "0.0%"] and spacings["0.40"][1] == strides["nominal"]
 
 
 @pytest.mark.slow
