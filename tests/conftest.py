@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import importlib.util
+import re
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,16 @@ HAVE_DOLFINX = importlib.util.find_spec("dolfinx") is not None
 needs_dolfinx = pytest.mark.skipif(not HAVE_DOLFINX, reason="DOLFINx is not installed")
 # Both planar solvers; the FEM one is marked "fem" (run alone with -m fem) and skipped without DOLFINx.
 SOLVERS = ["box", pytest.param("fem", marks=[pytest.mark.fem, needs_dolfinx])]
+
+
+def assert_names(message: str, *names) -> None:
+    """Each of ``names`` (a field such as ``numerics.dt``, an option such as ``--out``, a path, the user's
+    value) stands in ``message`` as a token of its own, not as part of a longer name (``body.EI`` is not
+    named by ``body.EIx``, ``--vtk`` not by ``--vtk-every``): what an error message must say, however it
+    is worded."""
+    missing = [name for name in map(str, names)
+               if not re.search(r"(?<![\w.-])" + re.escape(name) + r"(?![\w-]|\.\w)", message)]
+    assert not missing, f"{missing} not named in: {message}"
 
 
 def make_scene(overrides=(), **sections):
