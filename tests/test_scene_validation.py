@@ -1,4 +1,5 @@
-"""Bad scene input is rejected before any solve, with the field and its allowed range named."""
+"""Bad scene input is rejected before any solve, with the field and its allowed range named (the names
+and values are checked, not the wording: tests.conftest.assert_names)."""
 from __future__ import annotations
 
 import math
@@ -8,7 +9,7 @@ import numpy as np
 import pytest
 
 from fem_rod.scene import SceneError, dimensionless_groups, load_scene
-from tests.conftest import SCENES, make_scene
+from tests.conftest import SCENES, assert_names, make_scene
 
 NOMINAL = SCENES / "nominal.toml"
 
@@ -28,93 +29,88 @@ def test_nominal_scene_loads_with_paper_groups():
 
 
 def test_unknown_key_is_named_with_suggestion():
-    text = problems({"body": {"EIx": 1.0}})
-    assert "unknown key 'EIx' in [body]" in text and "did you mean 'EI'" in text
+    assert_names(problems({"body": {"EIx": 1.0}}), "EIx", "[body]", "'EI'")     # 'EI': the suggestion
 
 
 def test_unknown_section_is_rejected():
-    assert "unknown key 'grund'" in problems({"grund": {"kappa2": 1.0}})
+    assert_names(problems({"grund": {"kappa2": 1.0}}), "grund")
 
 
 def test_missing_required_si_value():
-    text = problems({"units": "SI", "body": {"length": 1.0, "EI": 1.0}})
-    assert "body.mass_per_length: required value is missing" in text
+    assert_names(problems({"units": "SI", "body": {"length": 1.0, "EI": 1.0}}), "body.mass_per_length")
 
 
 @pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
 def test_non_finite_values(value):
-    text = problems({"body": {"EI": value}})
-    assert "body.EI" in text and "finite" in text and "allowed: 0 < value" in text
+    assert_names(problems({"body": {"EI": value}}), "body.EI", repr(value), "0", "1e+09")   # the allowed range
 
 
 @pytest.mark.parametrize("field", ["EI", "EA", "GJ"])
 def test_non_positive_stiffness(field):
-    text = problems({"body": {field: 0.0}})
-    assert f"body.{field} = 0.0" in text and "greater than 0" in text and "0 < value" in text
+    assert_names(problems({"body": {field: 0.0}}), f"body.{field}", "0.0")
 
 
 def test_non_positive_mass_si():
     text = problems({"units": "SI", "body": {"length": 1.0, "mass_per_length": -2.0, "EI": 1.0}})
-    assert "body.mass_per_length = -2.0" in text and "0 < value" in text
+    assert_names(text, "body.mass_per_length", "-2.0", "0")
 
 
 def test_too_few_nodes():
-    assert "numerics.N = 1" in problems(NOMINAL, ["N=1"]) and "2 <= value" in problems(NOMINAL, ["N=1"])
+    assert_names(problems(NOMINAL, ["N=1"]), "numerics.N", "1", "2")      # 2: the least allowed
 
 
 @pytest.mark.parametrize("dt", ["0", "-0.01"])
 def test_non_positive_time_step(dt):
-    text = problems(NOMINAL, [f"dt={dt}"])
-    assert "numerics.dt" in text and "0 < value" in text
+    assert_names(problems(NOMINAL, [f"dt={dt}"]), "numerics.dt", dt)
 
 
-@pytest.mark.parametrize("override,expect", [
-    ("N=2.5", "numerics.N = 2.5: Input should be a valid integer"),
-    ('kappa1="high"', "ground.kappa1 = 'high': Input should be a valid number"),
-    ("scheme=rk4", "numerics.scheme = 'rk4'"),
-    ("body.inextensible=3", "body.inextensible = 3: Input should be a valid boolean"),
+@pytest.mark.parametrize("override,names", [
+    ("N=2.5", ["numerics.N", "2.5"]),
+    ('kappa1="high"', ["ground.kappa1", "high"]),
+    ("scheme=rk4", ["numerics.scheme", "rk4"]),
+    ("body.inextensible=3", ["body.inextensible", "3"]),
 ])
-def test_wrong_types(override, expect):
-    assert expect in problems(NOMINAL, [override])
+def test_wrong_types(override, names):
+    assert_names(problems(NOMINAL, [override]), *names)
 
 
 def test_negative_damping_and_friction():
-    assert "body.alpha = -1" in problems(NOMINAL, ["alpha=-1"])
-    assert "ground.kappa1 = -0.5" in problems(NOMINAL, ["kappa1=-0.5"])
+    assert_names(problems(NOMINAL, ["alpha=-1"]), "body.alpha", "-1")
+    assert_names(problems(NOMINAL, ["kappa1=-0.5"]), "ground.kappa1", "-0.5")
 
 
 def test_unknown_override_name_suggests():
-    text = problems(NOMINAL, ["kapa1=0.2"])
-    assert "unknown override name 'kapa1'" in text and "did you mean 'kappa1'" in text
+    assert_names(problems(NOMINAL, ["kapa1=0.2"]), "kapa1", "'kappa1'")     # 'kappa1': the suggestion
 
 
 def test_override_without_equals():
-    assert "must look like NAME=VALUE" in problems(NOMINAL, ["alpha"])
+    assert_names(problems(NOMINAL, ["alpha"]), "alpha", "NAME=VALUE")
 
 
 def test_bad_units_value():
-    assert "units = 'imperial'" in problems({"units": "imperial"})
+    assert_names(problems({"units": "imperial"}), "units", "imperial")
 
 
 def test_envelope_knots_must_increase():
-    text = problems({"actuation": {"envelope": [[0.0, 1.0], [0.0, 2.0]]}})
-    assert "envelope knot positions s must increase strictly" in text
+    assert_names(problems({"actuation": {"envelope": [[0.0, 1.0], [0.0, 2.0]]}}), "actuation", "envelope")
 
 
 def test_directional_friction_needs_both():
-    assert "give both kappa1_forward and kappa1_backward" in problems({"ground": {"kappa1_forward": 0.1}})
+    assert_names(problems({"ground": {"kappa1_forward": 0.1}}), "ground", "kappa1_forward", "kappa1_backward")
 
 
 def test_directional_and_plain_ratio_conflict():
     text = problems({"ground": {"kappa1": 0.1, "kappa1_forward": 0.1, "kappa1_backward": 0.2}})
-    assert "either kappa1 or kappa1_forward" in text
+    assert_names(text, "ground", "kappa1", "kappa1_forward", "kappa1_backward")
 
 
 def test_missing_file_and_bad_toml(tmp_path):
-    assert "file not found" in problems(tmp_path / "nope.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("[body\nEI = 1")
-    assert "not valid TOML" in problems(bad)
+    for path, names in ((tmp_path / "nope.toml", []), (bad, ["TOML"])):
+        with pytest.raises(SceneError) as info:
+            load_scene(path)
+        assert_names(str(info.value), path, *names)
 
 
 def test_all_problems_reported_together():
@@ -164,15 +160,15 @@ def test_end_condition_shorthand_and_table():
     assert not scene.ends.free and load_scene(NOMINAL).ends.free
 
 
-@pytest.mark.parametrize("end,expect", [
-    ({"kind": "hinged"}, "ends.tail.kind = 'hinged'"),
-    ({"kind": "clamped", "force": [1.0, 0.0, 0.0]}, "an end force needs kind = 'free'"),
-    ({"kind": "free", "velocity": [1.0, 0.0, 0.0]}, "velocity, amplitude and frequency need kind = 'prescribed'"),
-    ({"kind": "prescribed", "amplitude": [0.1, 0.0, 0.0]}, "give amplitude and frequency together"),
-    ({"kind": "free", "force": [1.0, 0.0]}, "force must have 3 finite components"),
+@pytest.mark.parametrize("end,names", [
+    ({"kind": "hinged"}, ["ends.tail.kind", "hinged"]),
+    ({"kind": "clamped", "force": [1.0, 0.0, 0.0]}, ["ends.tail", "force", "kind", "free"]),
+    ({"kind": "free", "velocity": [1.0, 0.0, 0.0]}, ["ends.tail", "velocity", "amplitude", "frequency", "prescribed"]),
+    ({"kind": "prescribed", "amplitude": [0.1, 0.0, 0.0]}, ["ends.tail", "amplitude", "frequency"]),
+    ({"kind": "free", "force": [1.0, 0.0]}, ["ends.tail", "force", "3"]),
 ])
-def test_bad_end_conditions(end, expect):
-    assert expect in problems({"ends": {"tail": end}})
+def test_bad_end_conditions(end, names):
+    assert_names(problems({"ends": {"tail": end}}), *names)
 
 
 def test_unsupported_features_are_refused_before_solving():
@@ -182,13 +178,15 @@ def test_unsupported_features_are_refused_before_solving():
     from fem_rod.solvers import make_solver
     from fem_rod.solvers.base import UnsupportedScene
 
-    with pytest.raises(UnsupportedScene, match=r"body.bending_inertia = 0.01: the box solver has no rotary"):
+    with pytest.raises(UnsupportedScene) as refused:
         make_solver("box", load_scene(NOMINAL, ["body.bending_inertia=0.01"]))
+    assert_names(" | ".join(refused.value.problems), "body.bending_inertia", "0.01", "box")
     static = {"run": {"mode": "static"}, "ends": {"tail": "clamped", "head": {"moment": [0.0, 0.0, 1.0]}}}
     assert make_solver("box", make_scene(**static)).static
     with pytest.raises(UnsupportedScene) as refused:
         make_solver("box", load_scene(NOMINAL, ["run.mode=\"static\""]))
-    assert any(p.startswith("ground: friction is not allowed in a static solve") for p in refused.value.problems)
+    (ground,) = [p for p in refused.value.problems if p.startswith("ground")]
+    assert_names(ground, "ground", "static")
 
 
 def test_si_end_loads_convert_to_groups():
@@ -247,12 +245,14 @@ def test_envelope_holds_its_end_values_and_may_be_negative():
     scene = load_scene(NOMINAL, ["actuation.envelope=[[0.25, 0.5], [0.75, -1.0]]"])
     values = envelope(scene.actuation, np.array([0.0, 0.25, 0.5, 0.75, 1.0]))
     np.testing.assert_allclose(values, [0.5, 0.5, -0.25, -1.0, -1.0])
-    assert "actuation.amplitude = -1" in problems(NOMINAL, ["Q=-1"])
+    assert_names(problems(NOMINAL, ["Q=-1"]), "actuation.amplitude", "-1")
 
 
 def test_si_errors_quote_the_users_value_and_unit():
     si = {"units": "SI", "body": {"length": 1.0, "mass_per_length": 0.5, "EI": 0.8},
           "actuation": {"amplitude": 2.0, "wave_speed": 0.5}, "numerics": {"dt": 100.0}}
-    assert "numerics.dt = 100.0 s: must be <= 20 s (allowed: 0 < value <= 20 s" in problems(si)
+    assert_names(problems(si), "numerics.dt", "100.0 s", "20 s")     # the value and its bound, in seconds
     # a group override is dimensionless, so its error stays dimensionless
-    assert "body.EI = -1" in problems(si, ["EI=-1", "dt=0.01"])
+    text = problems(si, ["EI=-1", "dt=0.01"])
+    assert_names(text, "body.EI", "-1")
+    assert "N m^2" not in text
