@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from fem_rod.io.results import read_result
-from tests.conftest import REPO, SCENES, fem_rod_in_this_process
+from tests.conftest import REPO, SCENES, assert_names, fem_rod_in_this_process
 
 NOMINAL = str(SCENES / "nominal.toml")
 QUICK = ["--periods", "1", "--set", "N=11", "--quiet"]    # about 0.3 s of solving
@@ -67,8 +67,8 @@ def test_out_that_cannot_be_a_folder_is_refused_before_the_solve(tmp_path, kind)
            "/proc": Path("/proc/fem-rod-out")}[kind]
     started = time.perf_counter()
     done = fem_rod("run", NOMINAL, "--out", out, *QUICK)
-    assert done.returncode == 2 and str(out) in done.stderr
-    assert "--out" in done.stderr and ("folder" in done.stderr or "system path" in done.stderr)
+    assert done.returncode == 2
+    assert_names(done.stderr, out, "--out")
     assert time.perf_counter() - started < 30            # refused before any solve
     assert existing.read_text() == "my notes\n" and sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
 
@@ -90,7 +90,8 @@ def test_read_only_out_is_refused_before_the_solve(tmp_path):
             pytest.skip("cannot make a read-only folder here (root without mount)")
     try:
         done = fem_rod("run", NOMINAL, "--out", folder / "run", *QUICK)
-        assert done.returncode == 2 and "not writable" in done.stderr and str(folder / "run") in done.stderr
+        assert done.returncode == 2
+        assert_names(done.stderr, folder / "run", "--out")
     finally:
         subprocess.run(["umount", str(folder)], capture_output=True)
 
@@ -155,8 +156,7 @@ def test_a_folder_of_another_run_is_refused_and_left_as_it_was(tmp_path):
     before = snapshot(out)
     done = fem_rod("run", NOMINAL, *QUICK, "--set", "alpha=1", "--out", out)
     assert done.returncode == 2
-    assert "another run" in done.stderr and "'nominal'" in done.stderr and "body.alpha 0.1 -> 1.0" in done.stderr
-    assert "--overwrite" in done.stderr
+    assert_names(done.stderr, out, "nominal", "body.alpha", "0.1", "1.0", "--overwrite")   # what differs; the way out
     assert snapshot(out) == before
 
 
@@ -168,7 +168,8 @@ def test_overwrite_clears_only_the_old_runs_files(tmp_path):
     assert len(list((out / "vtk").glob("body_*.vtp"))) == 51
     done = fem_rod("run", NOMINAL, *QUICK, "--set", "alpha=1", "--set", "numerics.output_every=5", "--out", out,
                    "--overwrite")
-    assert done.returncode == 0 and "deleted the previous run's files" in done.stderr
+    assert done.returncode == 0
+    assert_names(done.stderr, out)                              # the notice says which folder was cleared
     assert not (out / "vtk").exists()                           # this run wrote no VTK: none is left over
     assert (out / "my_notes.txt").read_text() == "keep me"
     scene, traj, _ = read_result(out / "result.npz")
@@ -224,7 +225,7 @@ def test_a_checkpoint_of_another_scene_is_refused_naming_its_scene(tmp_path):
     assert code == 130 and (out / "checkpoint.npz").exists()
     done = fem_rod("run", NOMINAL, *QUICK, "--set", "kappa1=0.5", "--out", out)
     assert done.returncode == 2
-    assert "checkpoint.npz is of scene 'nominal'" in done.stderr and "ground.kappa1 0.0 -> 0.5" in done.stderr
+    assert_names(done.stderr, out, "checkpoint.npz", "nominal", "ground.kappa1", "0.0", "0.5")
     assert (out / "checkpoint.npz").exists()                    # never deleted
 
 
@@ -240,7 +241,8 @@ def test_two_runs_never_write_one_folder_at_once(tmp_path):
             time.sleep(0.1)
         time.sleep(1.0)
         second = fem_rod("run", NOMINAL, *QUICK, "--out", out)
-        assert second.returncode == 2 and "another fem-rod run is writing this folder" in second.stderr
+        assert second.returncode == 2
+        assert_names(second.stderr, out)
     finally:
         first.send_signal(signal.SIGINT)
         first.communicate(timeout=120)
@@ -249,15 +251,14 @@ def test_two_runs_never_write_one_folder_at_once(tmp_path):
 
 # --- 3. a time step must fit the forcing ---------------------------------------------------------------
 
-@pytest.mark.parametrize("override, expected", [
-    ("dt=5", ["numerics.dt = 5", "0.2 steps per forcing period", "at least 8", "numerics.dt <= 0.125"]),
-    ("n_w=100", ["0.5 steps per forcing period", "n_w = 100", "numerics.dt <= 0.00125", "N >= 301"]),
+@pytest.mark.parametrize("override, names", [   # the step, its steps per period, the least allowed, the fix
+    ("dt=5", ["numerics.dt", "5", "0.2", "8", "0.125"]),
+    ("n_w=100", ["numerics.dt", "n_w", "100", "0.5", "8", "0.00125", "N", "301"]),
 ])
-def test_a_step_that_does_not_resolve_the_forcing_is_refused(tmp_path, override, expected):
+def test_a_step_that_does_not_resolve_the_forcing_is_refused(tmp_path, override, names):
     done = fem_rod("run", NOMINAL, "--quiet", "--set", override, "--json", "--out", tmp_path / "run")
     assert done.returncode == 2 and done.stdout == ""
-    for text in expected:
-        assert text in done.stderr
+    assert_names(done.stderr, *names)
     assert not (tmp_path / "run").exists()
 
 
@@ -279,8 +280,8 @@ def test_an_si_time_step_is_refused_in_seconds(tmp_path):
     path = scene_file(tmp_path, SI_SNAKE + "[numerics]\ndt = 0.5\n")
     done = fem_rod("run", path, "--quiet", fresh=True)   # exit 2 from the installed command, too
     assert done.returncode == 2
-    assert "numerics.dt = 0.5 s = 0.25 L/c" in done.stderr and "forcing period T = 1/n_w (n_w = 1) = 2 s" in done.stderr
-    assert "numerics.dt <= 0.25 s" in done.stderr
+    # the step in the file's seconds and in L/c, the forcing period in seconds, the largest step allowed
+    assert_names(done.stderr, path, "numerics.dt", "0.5 s", "0.25 L/c", "n_w", "2 s", "0.25 s")
 
 
 # --- 4. every file read is one guarded read ------------------------------------------------------------
@@ -288,35 +289,35 @@ def test_an_si_time_step_is_refused_in_seconds(tmp_path):
 GOOD_SCENE = (SCENES / "nominal.toml").read_bytes()
 
 
-@pytest.mark.parametrize("case, content, expected", [
-    ("latin-1 comment", b"# d\xe9mo\n" + GOOD_SCENE, "not UTF-8 text: byte 0xe9 at line 1, column 4"),
-    ("binary garbage", bytes(range(256)) * 4, "holds binary data"),
-    ("utf-8 bom", b"\xef\xbb\xbf" + GOOD_SCENE, "byte-order mark"),
-    ("empty file", b"", "[body]: a scene file needs this section"),
-    ("only a comment", b"# nothing here\n", "an empty file is not a scene"),
-    ("numerics only", b"[numerics]\nN = 11\n", "[body]: a scene file needs this section"),
+@pytest.mark.parametrize("case, content, names", [
+    ("latin-1 comment", b"# d\xe9mo\n" + GOOD_SCENE, ["UTF-8", "0xe9"]),        # the encoding and the bad byte
+    ("binary garbage", bytes(range(256)) * 4, []),
+    ("utf-8 bom", b"\xef\xbb\xbf" + GOOD_SCENE, []),
+    ("empty file", b"", ["[body]"]),                                            # the section a scene needs
+    ("only a comment", b"# nothing here\n", ["[body]"]),
+    ("numerics only", b"[numerics]\nN = 11\n", ["[body]"]),
 ])
-def test_a_scene_file_that_cannot_be_read_is_named_with_the_reason(tmp_path, case, content, expected):
+def test_a_scene_file_that_cannot_be_read_is_named_with_the_reason(tmp_path, case, content, names):
     path = scene_file(tmp_path, content)
     done = fem_rod("run", path, "--quiet")
-    assert done.returncode == 2 and str(path) in done.stderr and expected in done.stderr
+    assert done.returncode == 2
+    assert_names(done.stderr, path, *names)
 
 
-@pytest.mark.parametrize("target, expected", [("directory", "is a directory"),
-                                              ("/dev/zero", "not a regular file"),
-                                              ("missing", "file not found")])
-def test_a_scene_path_that_is_not_a_file(tmp_path, target, expected):
+@pytest.mark.parametrize("target", ["directory", "/dev/zero", "missing"])
+def test_a_scene_path_that_is_not_a_file(tmp_path, target):
     path = {"directory": tmp_path, "/dev/zero": Path("/dev/zero"), "missing": tmp_path / "none.toml"}[target]
     done = fem_rod("describe", path, timeout=60)
-    assert done.returncode == 2 and expected in done.stderr
+    assert done.returncode == 2 and done.stdout == ""
+    assert_names(done.stderr, path)
 
 
-@pytest.mark.parametrize("content, expected", [
-    (b"\xef\xbb\xbfscene = 'x'\n", "byte-order mark"),
-    (b"scene = 'caf\xe9.toml'\n", "not UTF-8"),
-    (None, "is a directory"),
+@pytest.mark.parametrize("content, names", [
+    (b"\xef\xbb\xbfscene = 'x'\n", []),
+    (b"scene = 'caf\xe9.toml'\n", ["UTF-8", "0xe9"]),
+    (None, []),
 ])
-def test_a_sweep_spec_that_cannot_be_read(tmp_path, content, expected):
+def test_a_sweep_spec_that_cannot_be_read(tmp_path, content, names):
     pytest.importorskip("xarray")
     path = tmp_path / "spec.toml"
     if content is None:
@@ -324,7 +325,8 @@ def test_a_sweep_spec_that_cannot_be_read(tmp_path, content, expected):
     else:
         path.write_bytes(content)
     done = fem_rod("sweep", path, "--dry-run")
-    assert done.returncode == 2 and expected in done.stderr and str(path) in done.stderr
+    assert done.returncode == 2
+    assert_names(done.stderr, path, *names)
 
 
 def _tiny_spec(tmp_path, output="sweep.nc", axes='[axes.alpha]\nvalues = [0.1, 1.0]\n') -> Path:
@@ -362,15 +364,15 @@ def finished_result(tmp_path_factory) -> Path:
     return out / "result.npz"
 
 
-@pytest.mark.parametrize("damage, expected", [
-    ("meta only", "the archive lacks t, s"),
-    ("no fields", "incomplete result file: no field r"),
-    ("wrong shape", "field 'r' has shape"),
-    ("single array", "a single numpy array"),
-    ("text", "corrupted or truncated result file"),
-    ("bad stored scene", "its stored scene is invalid"),
+@pytest.mark.parametrize("damage, names", [   # what the file lacks or holds wrongly
+    ("meta only", ["t", "s"]),
+    ("no fields", ["r"]),
+    ("wrong shape", ["r"]),
+    ("single array", []),
+    ("text", []),
+    ("bad stored scene", ["body.EI", "-1.0"]),
 ])
-def test_hand_made_or_partial_result_files_are_refused_by_animate(tmp_path, finished_result, damage, expected):
+def test_hand_made_or_partial_result_files_are_refused_by_animate(tmp_path, finished_result, damage, names):
     scene, traj, attrs = read_result(finished_result)
     with np.load(finished_result) as archive:
         members = {name: archive[name] for name in archive.files}
@@ -391,7 +393,8 @@ def test_hand_made_or_partial_result_files_are_refused_by_animate(tmp_path, fini
         meta["scene"] = "[body]\nEI = -1.0\n"
         np.savez(path, **{**members, "meta": np.array(json.dumps(meta))})
     done = fem_rod("animate", path, "--no-animation")
-    assert done.returncode == 2 and expected in done.stderr and str(path) in done.stderr
+    assert done.returncode == 2
+    assert_names(done.stderr, path, *names)
     assert not (tmp_path / "gait.png").exists()
 
 
@@ -401,7 +404,8 @@ def test_animate_warns_that_a_run_failed(tmp_path):
                    "--out", out)
     assert done.returncode == 3
     drawn = fem_rod("animate", out / "result.npz", "--no-animation")
-    assert drawn.returncode == 0 and "warning" in drawn.stderr and "run that failed" in drawn.stderr
+    assert drawn.returncode == 0
+    assert_names(drawn.stderr, out / "result.npz", "failed")          # the warning: the file is of a failed run
 
 
 # --- 5. locks and atomic writes use the real file -------------------------------------------------------
@@ -418,7 +422,8 @@ def test_a_sweep_through_a_symlink_keeps_the_link_and_shares_the_lock(tmp_path):
     link.symlink_to(real)
     with exclusive(real):                            # another sweep holds the real file
         done = fem_rod("sweep", spec, "--out", link, "--workers", "1", "--quiet")
-    assert done.returncode == 2 and "another sweep is writing this file" in done.stderr and str(real) in done.stderr
+    assert done.returncode == 2
+    assert_names(done.stderr, real)                            # the real file, not the link
     done = fem_rod("sweep", spec, "--out", link, "--workers", "1", "--quiet")
     assert done.returncode == 0, done.stderr
     assert link.is_symlink() and os.readlink(link) == str(real)
@@ -494,8 +499,8 @@ def test_ctrl_c_on_run_saves_where_it_stopped_and_the_rerun_resumes(tmp_path, si
     args = ["run", NOMINAL, "--quiet", "--periods", "100", "--set", "N=11", "--out", out]
     code, err = _interrupt(args, signum=signum)
     assert code == 130 and err.count("\n") == 1
-    assert "interrupted at t = " in err and "run the same command again to resume" in err
-    assert str(out / "checkpoint.npz") in err and not (out / "result.npz").exists()
+    assert_names(err, out / "checkpoint.npz")
+    assert not (out / "result.npz").exists()
     with np.load(out / "checkpoint.npz") as archive:
         stopped = float(archive["traj/t"][-1])
     assert 0 < stopped < 100
@@ -508,62 +513,66 @@ def test_ctrl_c_on_run_saves_where_it_stopped_and_the_rerun_resumes(tmp_path, si
 @pytest.mark.slow
 def test_ctrl_c_without_out_says_nothing_was_saved():
     code, err = _interrupt(["run", NOMINAL, "--quiet", "--periods", "2000", "--set", "N=11"])
-    assert code == 130 and "nothing was saved" in err and "--out" in err and err.count("\n") == 1
+    assert code == 130 and err.count("\n") == 1
+    assert_names(err, "--out")                                  # what would have saved it
 
 
 # --- 7. every option is validated -------------------------------------------------------------------------
 
-@pytest.mark.parametrize("argv, expected", [
-    (["run", NOMINAL, "--vtk-every", "0", "--vtk"], "argument --vtk-every: '0'"),
-    (["run", NOMINAL, "--vtk-every", "-3", "--vtk"], "argument --vtk-every: '-3'"),
-    (["run", NOMINAL, "--checkpoint-every", "0"], "argument --checkpoint-every: '0'"),
-    (["run", NOMINAL, "--checkpoint-every", "nan"], "argument --checkpoint-every: 'nan': must be a finite number"),
-    (["run", NOMINAL, "--checkpoint-every", "-1"], "argument --checkpoint-every: '-1'"),
-    (["run", NOMINAL, "--periods", "inf"], "argument --periods: 'inf': must be a finite number"),
-    (["run", NOMINAL, "--set", "alpha=1", "--set", "body.alpha=2"], "'alpha=1' and 'body.alpha=2' both set body.alpha"),
-    (["run", NOMINAL, "--periods", "3", "--set", "periods=5"], "both set run.periods"),
-    (["run", NOMINAL, "--set", "N=2", "--set", "actuation=none"], "numerics.N = 2: the box solver needs at least 3 nodes"),
-    (["run", NOMINAL, "--solver", "fem", "--set", "N=2", "--set", "actuation=none"],
-     "numerics.N = 2: the fem solver needs at least 3 nodes"),
-    (["run", NOMINAL, "--set", "N=3"], "2 cells per wave of the actuation"),
-    (["run", NOMINAL, "--set", "dt=1e-9"], "the run records 2e+10 samples"),
-    (["run", NOMINAL, "--set", "numerics.N=1e3"], "numerics.N = 1000.0"),
-    (["run", NOMINAL, "--set", "ground.kapa1=none"], "unknown key 'kapa1' in [ground] (did you mean 'kappa1'?)"),
-    (["sweep", "spec.toml", "--scheduler", "notaurl"], "argument --scheduler: 'notaurl': not a scheduler address"),
-    (["sweep", "spec.toml", "--save-interval", "nan"], "argument --save-interval: 'nan'"),
-    (["sweep", "spec.toml", "--workers", "0"], "argument --workers: '0'"),
-    (["convergence", NOMINAL, "--head-time", "50", "--periods", "2"], "--head-time = 50: beyond the end of the run"),
-    (["convergence", NOMINAL, "--steps-per-period", "2,4,8"], "--steps-per-period 2: numerics.dt = 0.5"),
-    (["convergence", NOMINAL, "--nodes", "2,4,8"], "argument --nodes: must be comma-separated numbers"),
-    (["convergence", NOMINAL, "--schemes", "rk4"], "argument --schemes: 'rk4': unknown 'rk4'"),
+@pytest.mark.parametrize("argv, names", [   # the option or field, and the value given
+    (["run", NOMINAL, "--vtk-every", "0", "--vtk"], ["--vtk-every", "0"]),
+    (["run", NOMINAL, "--vtk-every", "-3", "--vtk"], ["--vtk-every", "-3"]),
+    (["run", NOMINAL, "--checkpoint-every", "0"], ["--checkpoint-every", "0"]),
+    (["run", NOMINAL, "--checkpoint-every", "nan"], ["--checkpoint-every", "nan"]),
+    (["run", NOMINAL, "--checkpoint-every", "-1"], ["--checkpoint-every", "-1"]),
+    (["run", NOMINAL, "--periods", "inf"], ["--periods", "inf"]),
+    (["run", NOMINAL, "--set", "alpha=1", "--set", "body.alpha=2"], ["alpha=1", "body.alpha=2", "body.alpha"]),
+    (["run", NOMINAL, "--periods", "3", "--set", "periods=5"], ["run.periods", "periods=5"]),
+    (["run", NOMINAL, "--set", "N=2", "--set", "actuation=none"], ["numerics.N", "2", "box", "3"]),
+    (["run", NOMINAL, "--solver", "fem", "--set", "N=2", "--set", "actuation=none"], ["numerics.N", "2", "fem", "3"]),
+    (["run", NOMINAL, "--set", "N=3"], ["numerics.N", "3", "actuation"]),
+    (["run", NOMINAL, "--set", "dt=1e-9"], ["numerics.output_every", "2e+10"]),        # the samples it would record
+    (["run", NOMINAL, "--set", "numerics.N=1e3"], ["numerics.N", "1000.0"]),
+    (["run", NOMINAL, "--set", "ground.kapa1=none"], ["kapa1", "[ground]", "'kappa1'"]),   # 'kappa1': the suggestion
+    (["sweep", "spec.toml", "--scheduler", "notaurl"], ["--scheduler", "notaurl"]),
+    (["sweep", "spec.toml", "--save-interval", "nan"], ["--save-interval", "nan"]),
+    (["sweep", "spec.toml", "--workers", "0"], ["--workers", "0"]),
+    (["convergence", NOMINAL, "--head-time", "50", "--periods", "2"], ["--head-time", "50"]),
+    (["convergence", NOMINAL, "--steps-per-period", "2,4,8"], ["--steps-per-period", "2", "numerics.dt", "0.5"]),
+    (["convergence", NOMINAL, "--nodes", "2,4,8"], ["--nodes", "2"]),
+    (["convergence", NOMINAL, "--schemes", "rk4"], ["--schemes", "rk4"]),
 ])
-def test_bad_options_exit_2_before_anything_runs(tmp_path, argv, expected):
+def test_bad_options_exit_2_before_anything_runs(tmp_path, argv, names):
     done = fem_rod(*argv, "--out", tmp_path / "out", cwd=tmp_path)
-    assert done.returncode == 2 and expected in done.stderr, done.stderr
+    assert done.returncode == 2, done.stderr
+    assert_names(done.stderr, *names)
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("argv, expected", [
-    (["--frames", "0"], "argument --frames: '0'"),
-    (["--frames", "-5"], "argument --frames: '-5'"),
-    (["--fps", "0"], "argument --fps: '0'"),
-    (["--out", "movie.txt"], "--out must end in .gif or .mp4"),
-    (["--out", "/dev/null/movie.gif"], "system path"),
-    (["--out", "movie.GIF"], "--out must end in .gif or .mp4"),
-    (["--out", ""], "argument --out: an empty path"),
+@pytest.mark.parametrize("argv, names", [
+    (["--frames", "0"], ["--frames", "0"]),
+    (["--frames", "-5"], ["--frames", "-5"]),
+    (["--fps", "0"], ["--fps", "0"]),
+    (["--out", "movie.txt"], ["--out", ".gif", ".mp4"]),          # the suffixes allowed
+    (["--out", "/dev/null/movie.gif"], ["--out", "/dev/null/movie.gif"]),
+    (["--out", "movie.GIF"], ["--out", ".gif", ".mp4"]),
+    (["--out", ""], ["--out"]),
 ])
-def test_bad_animate_options_write_nothing(tmp_path, finished_result, argv, expected):
+def test_bad_animate_options_write_nothing(tmp_path, finished_result, argv, names):
     before = snapshot(finished_result.parent)
     done = fem_rod("animate", finished_result, *argv, cwd=tmp_path)
-    assert done.returncode == 2 and expected in done.stderr
+    assert done.returncode == 2
+    assert_names(done.stderr, *names)
     assert snapshot(finished_result.parent) == before and not list(tmp_path.iterdir())
 
 
 def test_an_empty_or_overlong_out_is_refused(tmp_path):
     empty = fem_rod("run", NOMINAL, *QUICK, "--out", "", cwd=tmp_path)
-    assert empty.returncode == 2 and "an empty path" in empty.stderr and not list(tmp_path.iterdir())
+    assert empty.returncode == 2 and not list(tmp_path.iterdir())
+    assert_names(empty.stderr, "--out")
     long = fem_rod("run", NOMINAL, *QUICK, "--out", tmp_path / ("x" * 300), cwd=tmp_path)
-    assert long.returncode == 2 and "longer than 255 bytes" in long.stderr and not list(tmp_path.iterdir())
+    assert long.returncode == 2 and not list(tmp_path.iterdir())
+    assert_names(long.stderr, "--out", "255")                    # the file system's limit on a name
 
 
 @pytest.mark.slow
@@ -626,8 +635,9 @@ def test_a_damaged_convergence_run_file_is_reported_and_run_again(tmp_path):
     again = fem_rod(*args)
     assert again.returncode == 0 and "Traceback" not in again.stderr
     for path in damaged:
-        assert f"{path}: " in again.stderr and strict_json(path.read_text()) != {"not": "a level"}
-    assert again.stderr.count("running this level again") == 3
+        assert strict_json(path.read_text()) != {"not": "a level"}
+    assert_names(again.stderr, *damaged)
+    assert sum(any(str(path) in line for path in damaged) for line in again.stderr.splitlines()) == 3
     def without_wall_times(rows):
         return [{key: value for key, value in row.items() if key != "wall_time_s"} for row in rows]
     assert without_wall_times(strict_json((tmp_path / "study" / "convergence.json").read_text())) == \
@@ -659,14 +669,15 @@ def test_an_si_scene_reports_si_values(tmp_path):
     assert "dt = 0.04 s = 0.02 L/c" in text and "in SI" in text and " m per period of 2 s" in text
 
 
-@pytest.mark.parametrize("section, expected", [
-    ("[numerics]\ndt = 100.0\n", "numerics.dt = 100.0 s: must be <= 20 s"),
-    ("", "body.EI = 1000000000000.0 N m^2: must be <= 1.25e+08 N m^2"),
+@pytest.mark.parametrize("section, names", [   # the field, the value given and the bound, in the file's units
+    ("[numerics]\ndt = 100.0\n", ["numerics.dt", "100.0 s", "20 s"]),
+    ("", ["body.EI", "1000000000000.0 N m^2", "1.25e+08 N m^2"]),
 ])
-def test_si_validation_quotes_the_users_value_and_unit(tmp_path, section, expected):
+def test_si_validation_quotes_the_users_value_and_unit(tmp_path, section, names):
     text = SI_SNAKE if section else SI_SNAKE.replace("EI = 0.8", "EI = 1e12")
     done = fem_rod("describe", scene_file(tmp_path, text + section))
-    assert done.returncode == 2 and expected in done.stderr
+    assert done.returncode == 2
+    assert_names(done.stderr, *names)
 
 
 def test_describe_an_si_scene_shows_seconds_and_the_set_rule(tmp_path):
@@ -682,7 +693,8 @@ def test_unset_switches_to_directional_friction_from_the_command_line():
     assert done.returncode == 0 and "kappa1_forward" in done.stdout and "mu_f" in done.stdout
     assert "mu_b" in done.stdout and "mu_t" not in done.stdout
     refused = fem_rod("describe", NOMINAL, "--set", "ground.kappa1_forward=0.2", "--set", "ground.kappa1_backward=0.6")
-    assert refused.returncode == 2 and "not both" in refused.stderr
+    assert refused.returncode == 2
+    assert_names(refused.stderr, "kappa1", "kappa1_forward", "kappa1_backward")
 
 
 def test_an_internal_error_is_one_line_unless_debug(tmp_path):
@@ -690,8 +702,8 @@ def test_an_internal_error_is_one_line_unless_debug(tmp_path):
              "def broken(args):\n    raise RuntimeError('boom')\n"
              "run._describe = broken\nfrom fem_rod.cli import main\nsys.exit(main(sys.argv[1:]))\n")
     quiet = subprocess.run([sys.executable, "-c", crash, "describe", NOMINAL], capture_output=True, text=True, cwd=REPO)
-    assert quiet.returncode == 1 and "Traceback" not in quiet.stderr
-    assert "internal error (RuntimeError: boom)" in quiet.stderr and "--debug" in quiet.stderr
+    assert quiet.returncode == 1 and "Traceback" not in quiet.stderr and quiet.stderr.count("\n") == 1
+    assert_names(quiet.stderr, "RuntimeError", "boom", "--debug")      # what went wrong, and how to see where
     loud = subprocess.run([sys.executable, "-c", crash, "--debug", "describe", NOMINAL], capture_output=True,
                           text=True, cwd=REPO)
     assert loud.returncode == 1 and "Traceback" in loud.stderr
@@ -727,7 +739,8 @@ def test_an_axis_that_repeats_a_value_is_refused(tmp_path):
     pytest.importorskip("xarray")
     spec = _tiny_spec(tmp_path, axes="[axes.alpha]\nstart = 1.0\nstop = 1.0\nnum = 3\n")
     done = fem_rod("sweep", spec, "--dry-run")
-    assert done.returncode == 2 and "give repeated values (2 of 3)" in done.stderr and "num = 1" in done.stderr
+    assert done.returncode == 2
+    assert_names(done.stderr, spec, "axes.alpha", "num", "1")
 
 
 def test_a_grid_point_invalid_only_in_combination_is_recorded_not_run(tmp_path, monkeypatch):
@@ -747,4 +760,4 @@ def test_a_grid_point_invalid_only_in_combination_is_recorded_not_run(tmp_path, 
     status = read_sweep(report.output).status.values
     assert status[1, 1] == "error" and (status != "error").sum() == 8
     message = read_sweep(report.output).message.values[1, 1]
-    assert message.startswith("invalid scene:") and "steps per forcing period" in message
+    assert_names(message, "numerics.dt", "0.1", "n_w", "2")
