@@ -13,7 +13,7 @@ from fem_rod.io.results import ResultFileError, read_result
 from fem_rod.observables import measure_gait
 from fem_rod.scene import load_scene
 from fem_rod.simulation import simulate
-from tests.conftest import SCENES
+from tests.conftest import SCENES, assert_names
 
 NOMINAL = str(SCENES / "nominal.toml")
 JSON_KEYS = {"solver", "protocol", "stride", "stride_per_period", "travel_direction", "efficiency", "shape_ratio",
@@ -70,8 +70,7 @@ def test_out_writes_result_and_period_csv(tmp_path):
 
 def test_bad_override_exits_2_without_running(capsys):
     assert main(["run", NOMINAL, "--set", "EI=-3"]) == 2
-    err = capsys.readouterr().err
-    assert "body.EI = -3" in err and "allowed: 0 < value" in err
+    assert_names(capsys.readouterr().err, NOMINAL, "body.EI", "-3", "0")    # the field, the value, the bound
 
 
 def test_describe_prints_groups_and_si(capsys):
@@ -85,8 +84,7 @@ def test_final_newton_failure_keeps_results_and_says_where(tmp_path, capsys):
     code = main(["run", NOMINAL, "--quiet", "--out", str(tmp_path), "--set", "numerics.newton_max_iter=1",
                  "--set", "numerics.max_halvings=0"])
     assert code == 3
-    err = capsys.readouterr().err
-    assert "failed at t = 0" in err and "no convergence" in err and str(tmp_path) in err
+    assert_names(capsys.readouterr().err, "t = 0", "0.02", tmp_path)     # where, the step, the results so far
     scene, traj, attrs = read_result(tmp_path / "result.npz")
     assert attrs["status"] == "failed" and traj.t.size == 1
 

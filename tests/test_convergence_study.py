@@ -11,7 +11,7 @@ import pytest
 
 from fem_rod.cli import main
 from fem_rod.studies.convergence import Level, format_table, observed_order, richardson, table
-from tests.conftest import REPO, SCENES
+from tests.conftest import REPO, SCENES, assert_names
 
 
 @pytest.mark.parametrize("order", [1.0, 2.0, 3.0])
@@ -66,7 +66,7 @@ def test_cli_study_resumes_from_its_cache(tmp_path, capsys):
 
 def test_cli_rejects_bad_levels(capsys):
     assert main(["convergence", str(SCENES / "nominal.toml"), "--nodes", "13,25"]) == 2
-    assert "at least three levels" in capsys.readouterr().err
+    assert_names(capsys.readouterr().err, "--nodes", "--steps-per-period")
 
 
 @pytest.mark.slow

@@ -1,6 +1,7 @@
 """Environments through the scene files and the command line (issue 12 §5–§7; docs/environment.md).
 
-* bad input: each case exits with code 2 before any solve, naming the field and the allowed range;
+* bad input: each case exits with code 2 before any solve, naming the field, the value and the bound
+  (the names are checked, not the wording);
 * ``--set slope``, ``C_t``, ``C_n``; ``fem-rod describe`` lists the environment; the run JSON
   has the contact observables of a ground that can be left;
 * the box's node-local cell positions (docs/environment.md §5) stay within a small, step-order
@@ -22,68 +23,68 @@ from fem_rod.scene import load_scene
 from fem_rod.simulation import simulate
 from fem_rod.solvers import make_solver
 from fem_rod.observables.contact import surface_normals
-from tests.conftest import SCENES, SOLVERS, make_scene, needs_dolfinx
+from tests.conftest import SCENES, SOLVERS, assert_names, make_scene, needs_dolfinx
 
 BODY = "[body]\nEI = 13.0\n"
 GROUND = "[ground]\nkappa2 = 7.8\n"
 GRID = "x = [0.0, 1.0, 2.0, 3.0]\ny = [-1.0, 0.0, 1.0, 2.0]\n"
 BAD_ENVIRONMENTS = {
-    "negative gravity": ("[environment]\ngravity = -1.0\n", "environment.gravity = -1.0"),
-    "nan slope": ("[environment]\ngravity = 1.0\nslope = nan\n", "environment.slope = nan: must be a finite number"),
-    "slope of 90 degrees": ("[environment]\ngravity = 1.0\nslope = 90.0\n", "environment.slope = 90.0"),
+    "negative gravity": ("[environment]\ngravity = -1.0\n", ["environment.gravity", "-1.0"]),
+    "nan slope": ("[environment]\ngravity = 1.0\nslope = nan\n", ["environment.slope", "nan"]),
+    "slope of 90 degrees": ("[environment]\ngravity = 1.0\nslope = 90.0\n", ["environment.slope", "90.0", "90"]),
     "ground normal pointing down": ("dim = 3\n[environment]\ngravity = 1.0\nnormal = [1.0, 0.0, -0.1]\n",
-                                    "a slope of 90 degrees or more is not a ground"),
-    "slope without gravity": ("[environment]\nslope = 10.0\n", "environment.gravity: a slope needs the gravity"),
+                                    ["environment", "normal", "nz"]),
+    "slope without gravity": ("[environment]\nslope = 10.0\n", ["environment.gravity"]),
     "contact in a planar scene": ("[environment]\ngravity = 1.0\n[environment.contact]\n",
-                                  "environment.contact: a planar scene (dim = 2) has no normal direction"),
+                                  ["environment.contact", "dim = 2", "dim = 3"]),
     "negative contact stiffness": ("dim = 3\n[environment]\ngravity = 1.0\n[environment.contact]\nstiffness = -5.0\n",
-                                   "environment.contact.stiffness = -5.0"),
-    "medium with zero C_n": ("[environment.medium]\nC_t = 1.0\nC_n = 0.0\n", "environment.medium.C_n = 0.0"),
-    "medium with negative C_t": ("[environment.medium]\nC_t = -1.0\nC_n = 2.0\n", "environment.medium.C_t = -1.0"),
-    "medium with one coefficient": ("[environment.medium]\nC_t = 1.0\n", "give both C_t and C_n"),
+                                   ["environment.contact.stiffness", "-5.0"]),
+    "medium with zero C_n": ("[environment.medium]\nC_t = 1.0\nC_n = 0.0\n", ["environment.medium.C_n", "0.0"]),
+    "medium with negative C_t": ("[environment.medium]\nC_t = -1.0\nC_n = 2.0\n", ["environment.medium.C_t", "-1.0"]),
+    "medium with one coefficient": ("[environment.medium]\nC_t = 1.0\n", ["environment.medium", "C_t", "C_n"]),
     "static below kinetic": (GROUND + "[environment.static_friction]\nratio = 0.5\nstribeck_speed = 0.1\n",
-                             "environment.static_friction.ratio = 0.5"),
+                             ["environment.static_friction.ratio", "0.5", "1"]),
     "stribeck speed below the regularisation": (
         GROUND + "[environment.static_friction]\nratio = 1.5\nstribeck_speed = 0.001\n",
-        "environment.static_friction.stribeck_speed = 0.001: must be >= 3 ground.eps_v"),
+        ["environment.static_friction.stribeck_speed", "0.001", "ground.eps_v", "0.003"]),
     "friction patch with a negative value": (
         GROUND + "[[environment.friction_map.patches]]\nx = [0.0, 1.0]\ny = [0.0, 1.0]\nkappa2 = -1.0\n",
-        "kappa2 = -1.0"),
+        ["environment.friction_map.patches.0.kappa2", "-1.0"]),
     "friction grid that misses the body": (
         GROUND + "[environment.friction_map.grid]\nx = [2.0, 3.0, 4.0, 5.0]\ny = [-1.0, 0.0, 1.0, 2.0]\n"
         "kappa2 = [[1.0, 1.0, 1.0, 1.0], [1.0, 1.0, 1.0, 1.0], [1.0, 1.0, 1.0, 1.0], [1.0, 1.0, 1.0, 1.0]]\n",
-        "environment.friction_map.grid: does not cover the region of the body: node 0"),
+        ["environment.friction_map.grid", "node 0"]),
     "friction grid of the wrong shape": (
         GROUND + "[environment.friction_map.grid]\n" + GRID + "kappa2 = [[1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]\n",
-        "the table must have len(y) = 4 rows of len(x) = 4 values (a finite grid)"),
+        ["environment.friction_map.grid", "kappa2", "4"]),
     "height grid with a nan": (
         "dim = 3\n[environment]\ngravity = 1.0\n[environment.contact]\n[environment.height.grid]\n" + GRID +
         "z = [[0.0, 0.0, 0.0, 0.0], [0.0, nan, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]]\n",
-        "must be a finite number"),
+        ["environment.height.grid.z.1.1", "nan"]),
     "height grid not increasing": (
         "dim = 3\n[environment]\ngravity = 1.0\n[environment.contact]\n[environment.height.grid]\n"
         "x = [0.0, 2.0, 1.0, 3.0]\ny = [-1.0, 0.0, 1.0, 2.0]\nz = [[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], "
-        "[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]]\n", "grid coordinates must increase strictly"),
+        "[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]]\n", ["environment.height.grid", "x"]),
     "terrain above the initial body": (
         "dim = 3\n[environment]\ngravity = 1.0\n[environment.contact]\n[[environment.height.components]]\n"
         "kind = \"bump\"\namplitude = 0.1\ncentre = [0.5, 0.0]\nwidth = 0.2\n",
-        "environment.height: the terrain rises above the initial body (an initial penetration): at node"),
+        ["environment.height", "node 24"]),
     "terrain without contact": (
         "dim = 3\n[environment]\ngravity = 1.0\n[[environment.height.components]]\nkind = \"plane\"\n"
-        "gradient = [0.0, 0.0]\n", "environment.height: a terrain needs environment.contact"),
-    "unknown environment key": ("[environment]\nfloor = 1.0\n", "unknown key 'floor'"),
+        "gradient = [0.0, 0.0]\n", ["environment.height", "environment.contact"]),
+    "unknown environment key": ("[environment]\nfloor = 1.0\n", ["floor", "[environment]"]),
 }
 
 
 @pytest.mark.parametrize("case", list(BAD_ENVIRONMENTS))
 def test_bad_environment_is_refused_before_any_solve(case, tmp_path, capsys):
-    text, expected = BAD_ENVIRONMENTS[case]
+    text, names = BAD_ENVIRONMENTS[case]
     head = "".join(line + "\n" for line in text.splitlines() if line.startswith("dim"))
     rest = "".join(line + "\n" for line in text.splitlines() if not line.startswith("dim"))
     path = tmp_path / "scene.toml"
     path.write_text(head + BODY + rest)
     assert main(["run", str(path), "--quiet"]) == 2
-    assert expected in capsys.readouterr().err
+    assert_names(capsys.readouterr().err, path, *names)
 
 
 def test_set_short_names_tilt_the_ground_and_add_the_medium():

@@ -11,7 +11,7 @@ import pytest
 from fem_rod.observables.obstacles import obstacle_contacts
 from fem_rod.scene import SceneError, load_scene
 from fem_rod.simulation import simulate
-from tests.conftest import REPO, SCENES, make_scene, needs_dolfinx
+from tests.conftest import REPO, SCENES, assert_names, make_scene, needs_dolfinx
 
 WALL_Y = -0.1
 ROD_RADIUS = 0.02
@@ -404,13 +404,13 @@ def test_wall_impact_in_3d_matches_the_planar_run():
     assert np.abs(result.trajectory["r"][:, :, 2]).max() < 1e-12
 
 
-@pytest.mark.parametrize("obstacles, message", [
+@pytest.mark.parametrize("obstacles, names", [   # the obstacles, where they are, what is wrong with the body
     ({"pegs": [{"center": [0.5, 0.5], "radius": 0.1}, {"center": [0.6, 0.5], "radius": 0.1}]},
-     "environment.obstacles: pegs[0] at [0.5, 0.5] and pegs[1] at [0.6, 0.5] overlap (centres 0.1 apart"),
-    ({"pegs": [{"center": [0.5, 0.05], "radius": 0.1}]}, "penetrates obstacle pegs[0] at [0.5, 0.05] at node"),
-    ({"walls": [{"point": [0, 0.01], "normal": [0, 1]}]}, "penetrates obstacle walls[0] through [0, 0.01] at node 0"),
+     ["environment.obstacles", "pegs[0]", "pegs[1]", "[0.5, 0.5]", "[0.6, 0.5]", "0.1"]),
+    ({"pegs": [{"center": [0.5, 0.05], "radius": 0.1}]}, ["pegs[0]", "[0.5, 0.05]", "body.radius"]),
+    ({"walls": [{"point": [0, 0.01], "normal": [0, 1]}]}, ["walls[0]", "[0, 0.01]", "node 0", "body.radius"]),
 ])
-def test_bad_obstacles_exit_2_before_any_solve(tmp_path, capsys, obstacles, message):
+def test_bad_obstacles_exit_2_before_any_solve(tmp_path, capsys, obstacles, names):
     import tomli_w
 
     from fem_rod.cli import main
@@ -419,7 +419,7 @@ def test_bad_obstacles_exit_2_before_any_solve(tmp_path, capsys, obstacles, mess
     path.write_bytes(tomli_w.dumps({"units": "dimensionless", "body": {"radius": 0.02},
                                     "environment": {"obstacles": obstacles}}).encode())
     assert main(["run", str(path)]) == 2
-    assert message in capsys.readouterr().err
+    assert_names(capsys.readouterr().err, path, *names)
 
 
 def test_peg_spacing_study_validates_every_point():

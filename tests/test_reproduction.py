@@ -14,6 +14,7 @@ from fem_rod.studies import paper, reproduction  # noqa: E402
 from fem_rod.studies.sweep import run_sweep  # noqa: E402
 from fem_rod.studies.sweep_spec import load_sweep_spec, sweep_spec_from_dict  # noqa: E402
 from fem_rod.studies.sweep_store import read_sweep  # noqa: E402
+from tests.conftest import assert_names  # noqa: E402
 
 
 def test_the_quick_subset_matches_the_committed_numbers(tmp_path):
@@ -176,7 +177,7 @@ def test_the_command_line(tmp_path, capsys):
     from fem_rod.cli import main
 
     assert main(["reproduce", "--only", "nosuch"]) == 2
-    assert "unknown study 'nosuch'" in capsys.readouterr().err
+    assert_names(capsys.readouterr().err, "--only", "nosuch", "slice")     # the option, the value, what is allowed
     assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "quick.nc").exists()
     docs = tmp_path / "docs"

@@ -23,7 +23,7 @@ from fem_rod.scene import SceneError, load_scene
 from fem_rod.studies.parameters import override_texts, resolve_parameter, resolve_parameters
 from fem_rod.studies.sensitivity import OBSERVABLES, cycle_observables, cycle_sensitivities, refine_cycle
 from fem_rod.studies.steady import periodic_steady_state
-from tests.conftest import SCENES, fem_rod_in_this_process
+from tests.conftest import SCENES, assert_names, fem_rod_in_this_process
 
 NOMINAL = SCENES / "nominal.toml"
 COARSE = ["N=21", "dt=0.02", "run.measure_periods=2"]
@@ -194,14 +194,14 @@ def test_run_prints_sensitivities_in_its_json():
         assert entry["elasticity_" + observable] == pytest.approx(fd, abs=LOG_TOL), observable
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--sensitivities", "alpha"], "needs the periodic steady state"),
-    (["--protocol", "steady", "--sensitivities", "alpha,dt"], "'dt': not a continuous parameter"),
-    (["--protocol", "steady", "--sensitivities", "alpha,body.colour"], "no field body.colour"),
-    (["--protocol", "steady", "--sensitivities", "alpha", "--set", "dim=3"], "planar scenes only"),
+@pytest.mark.parametrize("args, names", [
+    (["--sensitivities", "alpha"], ["--sensitivities", "--protocol", "steady"]),
+    (["--protocol", "steady", "--sensitivities", "alpha,dt"], ["--sensitivities", "dt"]),
+    (["--protocol", "steady", "--sensitivities", "alpha,body.colour"], ["--sensitivities", "body.colour"]),
+    (["--protocol", "steady", "--sensitivities", "alpha", "--set", "dim=3"], ["--sensitivities", "dim = 3"]),
 ])
-def test_bad_sensitivity_requests_exit_2_before_any_solve(args, message):
+def test_bad_sensitivity_requests_exit_2_before_any_solve(args, names):
     done = fem_rod_in_this_process("run", str(NOMINAL), *args)
-    assert done.returncode == 2
-    assert message in done.stderr
+    assert done.returncode == 2 and done.stdout == ""
+    assert_names(done.stderr, *names)
     assert "Traceback" not in done.stderr

@@ -8,7 +8,7 @@ from scipy.integrate import trapezoid
 from fem_rod.cli import main
 from fem_rod.io.results import read_result
 from fem_rod.io.vtk import read_pvd
-from tests.conftest import SCENES, SOLVERS
+from tests.conftest import SCENES, SOLVERS, assert_names
 
 NOMINAL = str(SCENES / "nominal.toml")
 FIELDS = {"Omega", "moment", "tension", "velocity", "friction", "torque", "strain", "curvature", "radius", "s"}
@@ -34,7 +34,7 @@ def test_vtk_series_reads_back_with_fields_and_times(tmp_path, solver):
 
 def test_vtk_needs_out(capsys):
     assert main(["run", NOMINAL, "--periods", "1", "--vtk"]) == 2
-    assert "--vtk needs --out" in capsys.readouterr().err
+    assert_names(capsys.readouterr().err, "--vtk", "--out")
 
 
 @pytest.mark.slow
