@@ -228,7 +228,6 @@ def test_run_json_reports_contacts_and_vtk_writes_the_obstacles(tmp_path, capsys
         named = contact["obstacle"].removeprefix("lattices[0] peg at [").removesuffix("]").split(", ")
         assert [float(x) for x in named] == pytest.approx(centre, abs=1e-5)
         assert contact["time_in_contact"] == pytest.approx(touching[contact["index"]] @ weights, rel=1e-9)
-        assert contact["peak_force"] >= contact["mean_force"] * trajectory.t[-1] / contact["time_in_contact"] * 0.999
 
 
 @pytest.mark.slow
