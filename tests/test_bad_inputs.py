@@ -2,7 +2,7 @@
 (and the value given, the file or the option): the names, not the wording, are checked.
 
 Scene files, ``--set`` values, command-line options, result files and sweep
-specs; nothing is solved for any of them (MODEL.md's scenes, issue 6 §3).
+specs; nothing is solved for any of them (issue 6 §3).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The observables of MODEL.md §9 on synthetic motions whose answers are known."""
+"""The gait observables (fem_rod.observables.gait) on synthetic motions whose answers are known."""
 from __future__ import annotations
 
 import numpy as np

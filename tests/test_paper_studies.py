@@ -1,4 +1,4 @@
-"""The paper's studies (MODEL.md §10): what their sweeps compute, and figures from small runs."""
+"""The paper's studies (fem_rod.studies.paper): what their sweeps compute, and figures from small runs."""
 from __future__ import annotations
 
 import json
@@ -71,7 +71,7 @@ def test_the_steady_points_follow_the_cycle_in_increasing_damping(tmp_path, buil
 def test_small_damping_slice_and_its_figure(tmp_path, saved_figures):
     ds = paper.run(paper.damping_slice_spec(tmp_path, points=3, fixed=COARSE), workers=1, progress=False)
     assert np.all(ds.status.values == "completed") and list(ds.protocol.values) == ["finite", "steady"]
-    # Finite runs from rest and limit cycles differ once the damping is large (MODEL.md §11).
+    # Finite runs from rest and limit cycles differ once the damping is large.
     assert ds.stride.sel(protocol="steady").values[-1] < ds.stride.sel(protocol="finite").values[-1] - 0.1
     direct = measure_run(load_scene(paper.NOMINAL, ["alpha=1.0", "kappa1=0.0", *(f"{k}={v}" for k, v in COARSE.items())]),
                          "box")

@@ -120,7 +120,7 @@ def test_all_problems_reported_together():
 
 
 def test_si_scene_converts_to_groups():
-    # L = 0.5 m, m = 0.2 kg/m, c = 0.25 m/s: EI~ = EI/(m L² c²) etc. (MODEL.md §1)
+    # L = 0.5 m, m = 0.2 kg/m, c = 0.25 m/s: EI~ = EI/(m L² c²) etc.
     scene = load_scene({
         "units": "SI",
         "body": {"length": 0.5, "mass_per_length": 0.2, "EI": 13 * 0.2 * 0.25 * 0.0625, "EA": 1e4 * 0.2 * 0.0625,

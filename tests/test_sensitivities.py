@@ -112,7 +112,7 @@ def test_the_polished_cycle_is_periodic_to_the_sensitivity_tolerance(nominal_cyc
     assert np.max(np.abs(shot.state - state)) <= 1e-8 * np.max(np.abs(state))
     # the polished cycle moves the stride by less than the shooting's residual allows
     assert exact.values["stride"] == pytest.approx(steady.gait.stride, rel=1e-7)
-    assert exact.values["stride"] < 0   # the nominal crawler moves against the wave (MODEL.md §10)
+    assert exact.values["stride"] < 0   # the nominal crawler moves against the wave
 
 
 LOG_STEP = 2e-3   # relative step of the two separate runs of the elasticity checks
