@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import importlib.util
+import re
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,16 @@ HAVE_DOLFINX = importlib.util.find_spec("dolfinx") is not None
 needs_dolfinx = pytest.mark.skipif(not HAVE_DOLFINX, reason="DOLFINx is not installed")
 # Both planar solvers; the FEM one is marked "fem" (run alone with -m fem) and skipped without DOLFINx.
 SOLVERS = ["box", pytest.param("fem", marks=[pytest.mark.fem, needs_dolfinx])]
+
+
+def assert_names(message: str, *names) -> None:
+    """Each of ``names`` (a field such as ``numerics.dt``, an option such as ``--out``, a path, the user's
+    value) stands in ``message`` as a token of its own, not as part of a longer name (``body.EI`` is not
+    named by ``body.EIx``, ``--vtk`` not by ``--vtk-every``): what an error message must say, however it
+    is worded."""
+    missing = [name for name in map(str, names)
+               if not re.search(r"(?<![\w.-])" + re.escape(name) + r"(?![\w-]|\.\w)", message)]
+    assert not missing, f"{missing} not named in: {message}"
 
 
 def make_scene(overrides=(), **sections):
@@ -132,3 +143,19 @@ def fem_rod_in_this_process(*args, env=None, cwd=None):
     done = subprocess.CompletedProcess(["fem-rod", *map(str, args)], code, out.getvalue(), err.getvalue())
     assert "Traceback" not in done.stderr, done.stderr
     return done
+
+
+@pytest.fixture
+def saved_figures(monkeypatch) -> list:
+    """Every matplotlib Figure saved while the test runs, in order (the code's own figure objects, still
+    holding their axes after ``plt.close``), for tests that check what a figure draws."""
+    from matplotlib.figure import Figure
+
+    saved, real = [], Figure.savefig
+
+    def savefig(self, *args, **kwargs):
+        saved.append(self)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    return saved
