@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from fem_rod.solvers.box import planar_equations as eq
-from fem_rod.solvers.box.environment import planar_scratch
 from fem_rod.time_schemes import SCHEMES
 from tests.conftest import box_jacobians, flat_ground
 
@@ -81,14 +80,12 @@ def box_rows_on_exact_fields(n_nodes, dt, scheme, t=0.4, reference=True):
     history = (a1 * fields(s, t - dt) + a2 * fields(s, t - 2 * dt)) / dt
     strain_history = history[:, 0] / EA
     par = parameters(s[1] - s[0], a0 / dt)
-    rows = np.empty((n_nodes - 1, eq.N_FIELDS))
-    out, jl, jr = np.empty(eq.N_FIELDS), np.empty((6, 6)), np.empty((6, 6))
     env_par, programs, cells, _ = ground(n_nodes - 1)
-    scratch = planar_scratch()
-    for k in range(n_nodes - 1):
-        eq.box_rows(y[k], y[k + 1], history[k], history[k + 1], strain_history[k], strain_history[k + 1],
-                    0.0, 0.0, torque(s_mid[k], t), par, out, jl, jr, False, env_par, programs, cells[k], scratch)
-        rows[k] = out
+    active = np.zeros(n_nodes)
+    inputs = (history, strain_history, active, torque(s_mid, t), par, env_par, programs, cells, None)
+    rhs = np.empty(eq.N_FIELDS * n_nodes)
+    eq.assemble(y, inputs, np.empty((1, 1)), rhs, False)
+    rows = rhs[eq.TAIL_ROWS:eq.TAIL_ROWS + eq.N_FIELDS * (n_nodes - 1)].reshape(n_nodes - 1, eq.N_FIELDS)
     if not reference:
         return rows
     return np.max(np.abs(rows - continuous_rows(s_mid, t)), axis=0)

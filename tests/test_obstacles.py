@@ -286,7 +286,7 @@ def test_planar_rows_take_the_obstacles_slopes_by_the_chain_rule():
     complex step of planar_cell_loads in each input, a cell pressed on a peg (with the wall in its list)."""
     from fem_rod.physics import environment as env_law
     from fem_rod.physics.obstacles import packed_data
-    from fem_rod.solvers.box.environment import PLANAR_INPUTS, planar_cell_loads, planar_cell_terms
+    from fem_rod.solvers.box.environment import PLANAR_INPUTS, planar_cell_loads, planar_cell_terms, planar_is_uniform
 
     obstacle_set = expand(_scene_set())
     law = _law()
@@ -308,12 +308,14 @@ def test_planar_rows_take_the_obstacles_slopes_by_the_chain_rule():
         target = np.array([0.5 + rho * math.cos(angle), 0.1 + rho * math.sin(angle), 0.0])
         cell = np.concatenate([v - c0 * target, [0.0, 1.0]])
         out, slopes = np.zeros(3), np.zeros((3, 6))
-        planar_cell_terms(u, strain_history, 0.0, compliance, alpha_axial, c0, par, fields, cell, out, slopes, True,
-                          np.zeros((4, 3)), np.zeros(6), np.zeros((3, 6)))
+        uniform, cells = planar_is_uniform(par), cell[None, :]
+        assert uniform   # ground friction and obstacles: the analytic path
+        planar_cell_terms(u, strain_history, 0.0, compliance, alpha_axial, c0, par, uniform, fields, cells, 0, out,
+                          slopes, True, np.zeros((4, 3)), np.zeros(6), np.zeros((3, 6)))
         assert np.abs(out).max() > 1e-3   # in contact
         residual_only = np.zeros(3)       # the rows' residual pass: the same loads, to the bit
-        planar_cell_terms(u, strain_history, 0.0, compliance, alpha_axial, c0, par, fields, cell, residual_only,
-                          slopes.copy(), False, np.zeros((4, 3)), np.zeros(6), np.zeros((3, 6)))
+        planar_cell_terms(u, strain_history, 0.0, compliance, alpha_axial, c0, par, uniform, fields, cells, 0,
+                          residual_only, slopes.copy(), False, np.zeros((4, 3)), np.zeros(6), np.zeros((3, 6)))
         assert np.array_equal(residual_only, out)
         general = np.zeros(3)             # the environment's law (its obstacle term): the same to round-off
         planar_cell_loads(u, strain_history, 0.0, compliance, alpha_axial, c0, par, fields, cell, general,

@@ -43,8 +43,15 @@ def _series(x2, coefficients):
 @numba.njit(cache=True)
 def C_matrix(beta):
     """C(β) of the paper's eq. (2): rows are τ, n, b in global components (|β| = 1)."""
-    b0, b1, b2, b3 = beta[0], beta[1], beta[2], beta[3]
     C = np.empty((3, 3), beta.dtype)
+    C_matrix_into(beta, C)
+    return C
+
+
+@numba.njit(cache=True)
+def C_matrix_into(beta, C):
+    """:func:`C_matrix` written into ``C`` (3, 3) (no allocation: the rows' inner loops)."""
+    b0, b1, b2, b3 = beta[0], beta[1], beta[2], beta[3]
     C[0, 0] = b0 * b0 + b1 * b1 - b2 * b2 - b3 * b3
     C[0, 1] = 2.0 * (b1 * b2 + b0 * b3)
     C[0, 2] = 2.0 * (b1 * b3 - b0 * b2)
@@ -54,7 +61,6 @@ def C_matrix(beta):
     C[2, 0] = 2.0 * (b1 * b3 + b0 * b2)
     C[2, 1] = 2.0 * (b2 * b3 - b0 * b1)
     C[2, 2] = b0 * b0 - b1 * b1 - b2 * b2 + b3 * b3
-    return C
 
 
 @numba.njit(cache=True)

@@ -13,8 +13,7 @@ of the step, ``ṙ = c0 r + h_r``:
 :func:`planar_cell_terms`: a uniform law (:func:`planar_is_uniform`) with analytic slopes
 (:func:`planar_uniform_terms`), the obstacles' analytic slopes by the chain rule
 (:func:`planar_obstacle_terms`), any other law by complex step through :func:`planar_cell_loads`
-(exact to round-off); :func:`spatial_cell_loads` sits inside the 3D rows' cell function, whose
-complex step covers it.
+(exact to round-off); the 3D rows take :func:`spatial_cell_loads` by complex step in the inputs it reads.
 """
 from __future__ import annotations
 
@@ -26,11 +25,12 @@ from fem_rod.physics import environment as law
 from fem_rod.physics.friction import friction_and_slopes
 from fem_rod.physics.material import strain_from_tension, strain_slope
 from fem_rod.physics.obstacles import clearly_out_of_range, obstacle_force_slopes, obstacle_force_sum
-from fem_rod.physics.rotations import C_matrix
+from fem_rod.physics.rotations import C_matrix_into
 
 
 # The cell means the planar law reads (T_τ through the strain, V_τ, V_n, θ); T_n and Ω_b it does not.
 PLANAR_INPUTS = (0, 2, 3, 4)
+
 
 
 @numba.njit(cache=True)
@@ -81,43 +81,47 @@ def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par
     (:func:`fem_rod.physics.environment.medium_loads`, evaluated in the cell's frame), no couple; with
     ``with_slopes`` its analytic ∂/∂u into ``slopes`` (3, 6; 7 times cheaper than complex steps, checked
     against them in tests/test_environment_laws.py). ``work`` (4, ≥3): real scratch. The same law as
-    :func:`planar_cell_loads` to round-off."""
+    :func:`planar_cell_loads` to round-off.
+
+    Only rows 0, 1 at :data:`PLANAR_INPUTS` are written: the other
+    entries of ``slopes`` are zero for this law and are left as they are (zero in a fresh scratch)."""
     e = 1.0 + strain_from_tension(u[0], strain_history, compliance, alpha_axial, c0)
-    out[0] = out[1] = out[2] = 0.0
-    if with_slopes:
-        for i in range(3):
-            for j in range(6):
-                slopes[i, j] = 0.0
+    f_t = f_n = d_t0 = d_n0 = d_t2 = d_t3 = d_n2 = d_n3 = d_t4 = d_n4 = 0.0
     if env_par[law.EP_GROUND] > 0.0:
         load = env_par[law.EP_SLOPE_COS]
-        f_t, f_n, dtt, dtn, dnt, dnn = friction_and_slopes(u[2], u[3], env_par[law.EP_KAPPA2], env_par[law.EP_KF],
+        g_t, g_n, dtt, dtn, dnt, dnn = friction_and_slopes(u[2], u[3], env_par[law.EP_KAPPA2], env_par[law.EP_KF],
                                                            env_par[law.EP_KB], env_par[law.EP_EPSV])
-        # gravity's in-plane part G = -g sin φ û in the local axes: (G·τ, G·n), ∂/∂θ = (G·n, -G·τ)
-        g_t = g_n = 0.0
+        f_t, f_n = e * load * g_t, e * load * g_n
+        if with_slopes:
+            de = strain_slope(compliance, alpha_axial, c0)
+            d_t0, d_n0 = de * load * g_t, de * load * g_n
+            d_t2, d_t3 = e * load * dtt, e * load * dtn
+            d_n2, d_n3 = e * load * dnt, e * load * dnn
         if env_par[law.EP_SLOPE_SIN] != 0.0:
+            # gravity's in-plane part G = -g sin φ û in the local axes: (G·τ, G·n), ∂/∂θ = (G·n, -G·τ)
             cos_t, sin_t = np.cos(u[4]), np.sin(u[4])
             gx, gy = law.in_plane_gravity(env_par)
             g_t = gx * cos_t + gy * sin_t
             g_n = -gx * sin_t + gy * cos_t
-        out[0] += e * load * f_t + g_t
-        out[1] += e * load * f_n + g_n
-        if with_slopes:
-            de = strain_slope(compliance, alpha_axial, c0)
-            slopes[0, 0] = de * load * f_t
-            slopes[1, 0] = de * load * f_n
-            slopes[0, 2], slopes[0, 3] = e * load * dtt, e * load * dtn
-            slopes[1, 2], slopes[1, 3] = e * load * dnt, e * load * dnn
-            slopes[0, 4] = g_n
-            slopes[1, 4] = -g_t
+            f_t += g_t
+            f_n += g_n
+            d_t4, d_n4 = g_n, -g_t
     if env_par[law.EP_MEDIUM] > 0.0:
-        f_t, f_n = drag_in_cell_frame(u[2], u[3], env_par, work)
-        out[0] += f_t
-        out[1] += f_n
+        g_t, g_n = drag_in_cell_frame(u[2], u[3], env_par, work)
+        f_t += g_t
+        f_n += g_n
         if with_slopes:   # linear in V: its slopes are the law at V = τ and at V = n
-            for column, v_t, v_n in ((2, 1.0, 0.0), (3, 0.0, 1.0)):
-                f_t, f_n = drag_in_cell_frame(v_t, v_n, env_par, work)
-                slopes[0, column] += f_t
-                slopes[1, column] += f_n
+            g_t, g_n = drag_in_cell_frame(1.0, 0.0, env_par, work)
+            d_t2 += g_t
+            d_n2 += g_n
+            g_t, g_n = drag_in_cell_frame(0.0, 1.0, env_par, work)
+            d_t3 += g_t
+            d_n3 += g_n
+    out[0], out[1], out[2] = f_t, f_n, 0.0
+    if with_slopes:
+        slopes[0, 0], slopes[1, 0] = d_t0, d_n0
+        slopes[0, 2], slopes[0, 3], slopes[1, 2], slopes[1, 3] = d_t2, d_t3, d_n2, d_n3
+        slopes[0, 4], slopes[1, 4] = d_t4, d_n4
 
 
 @numba.njit(cache=True, inline="always")
@@ -205,19 +209,21 @@ def planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_pa
 
 
 @numba.njit(cache=True, inline="always")   # (as planar_uniform_terms)
-def planar_cell_terms(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell, out,
-                      slopes, with_slopes, work, loads, jacobians):
-    """The environment's (f·τ, f·n, q·k) at the cell means ``u`` into ``out`` (3) and, with ``with_slopes``, its
-    derivatives by ``u`` into ``slopes`` (3, 6): a uniform law (:func:`planar_is_uniform`) and the obstacles
-    analytic, any other law by :func:`planar_general_terms`. ``work`` (4, ≥3), ``loads`` (6), ``jacobians``
-    (3, 6): real scratch."""
-    if not planar_is_uniform(env_par):
-        planar_general_terms(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cell,
+def planar_cell_terms(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, uniform, fields, cells,
+                      k, out, slopes, with_slopes, work, loads, jacobians):
+    """The environment's (f·τ, f·n, q·k) at the cell means ``u`` of cell ``k`` into ``out`` (3) and, with
+    ``with_slopes``, its derivatives by ``u`` into ``slopes`` (3, 6): a uniform law (``uniform``, the value of
+    :func:`planar_is_uniform`, decided once per assembly) and the obstacles analytic, writing only
+    rows 0, 1 at :data:`PLANAR_INPUTS`; any other law by :func:`planar_general_terms`, every entry. ``cells``: the cells'
+    data (:meth:`BoxEnvironment.cell_data`). ``work`` (4, ≥3), ``loads`` (6), ``jacobians`` (3, 6): real
+    scratch."""
+    if not uniform:
+        planar_general_terms(u, strain_history, angle_history, compliance, alpha_axial, c0, env_par, fields, cells[k],
                              out, slopes, with_slopes, work, loads, jacobians)
         return
     planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes, work)
-    if env_par[law.EP_OBSTACLE_SLOTS] > 0.0 and cell[law.CELL_FREE] >= 0.0:   # (most cells list none)
-        planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cell, out, slopes,
+    if env_par[law.EP_OBSTACLE_SLOTS] > 0.0 and cells[k, law.CELL_FREE] >= 0.0:   # (most cells list none)
+        planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, fields, cells[k], out, slopes,
                               True, with_slopes, work, jacobians)
 
 
@@ -257,32 +263,35 @@ def planar_general_terms(u, strain_history, angle_history, compliance, alpha_axi
 
 
 @numba.njit(cache=True)
-def spatial_cell_loads(z, e, c0, env_par, fields, cell, out):
-    """Add C(β̄) f to the momentum rows (0–2) and C(β̄) q to the moment rows (10–12) of a 3D box.
+def spatial_scratch(z):
+    """The work space of :func:`spatial_cell_loads` in ``z``'s number type (real, or complex for the steps):
+    the frame (3, 3), four 3-vectors and the loads (6), allocated once per assembly."""
+    return np.empty((3, 3), z.dtype), np.empty((4, 3), z.dtype), np.empty(6, z.dtype)
 
-    ``z = [ū (13), ω̄ (3)]``: local components; the frame is ``C(β̄)/|β̄|²`` (a rotation)."""
+
+@numba.njit(cache=True)
+def spatial_cell_loads(z, e, c0, env_par, fields, cell, out, scratch):
+    """(C(β̄) f, C(β̄) q) of a 3D box into ``out`` (6): the surroundings' force and couple in the cell's frame.
+
+    ``z = [ū (13), ω̄ (3)]``: local components; the frame is ``C(β̄)/|β̄|²`` (a rotation). ``scratch``:
+    :func:`spatial_scratch` of ``z``'s type."""
+    C, vectors, loads = scratch
+    v, omega, tau, r = vectors[0], vectors[1], vectors[2], vectors[3]
     b0, b1, b2, b3 = z[6], z[7], z[8], z[9]
     norm2 = b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3
-    C = C_matrix(z[6:10])   # the paper's eq. (2), scaled back to a rotation below
+    C_matrix_into(z[6:10], C)   # the paper's eq. (2), scaled back to a rotation below
     for i in range(3):
         for j in range(3):
             C[i, j] = C[i, j] / norm2
-    v = np.empty(3, z.dtype)
-    omega = np.empty(3, z.dtype)
-    tau = np.empty(3, z.dtype)
-    r = np.empty(3, z.dtype)
     for j in range(3):   # global components: R x = Cᵀ x
         v[j] = C[0, j] * z[3] + C[1, j] * z[4] + C[2, j] * z[5]
         omega[j] = C[0, j] * z[13] + C[1, j] * z[14] + C[2, j] * z[15]
         tau[j] = C[0, j]
         r[j] = (v[j] - cell[law.CELL_R_HISTORY + j]) / c0
-    loads = np.empty(6, z.dtype)
     law.environment_loads(r, v, omega, tau, e, env_par, fields, cell, loads)
     for i in range(3):
-        force = C[i, 0] * loads[0] + C[i, 1] * loads[1] + C[i, 2] * loads[2]
-        couple = C[i, 0] * loads[3] + C[i, 1] * loads[4] + C[i, 2] * loads[5]
-        out[i] += force
-        out[10 + i] += couple
+        out[i] = C[i, 0] * loads[0] + C[i, 1] * loads[1] + C[i, 2] * loads[2]
+        out[3 + i] = C[i, 0] * loads[3] + C[i, 1] * loads[4] + C[i, 2] * loads[5]
 
 
 class BoxEnvironment:

@@ -42,7 +42,7 @@ import numpy as np
 
 from fem_rod.physics.material import moment_component, strain_from_tension, strain_slope
 from fem_rod.solvers import newton
-from fem_rod.solvers.box.environment import planar_cell_terms, planar_scratch
+from fem_rod.solvers.box.environment import PLANAR_INPUTS, planar_cell_terms, planar_is_uniform, planar_scratch
 
 
 N_FIELDS = 6
@@ -50,6 +50,7 @@ T_TAN, T_NOR, V_TAN, V_NOR, THETA, CURV = range(N_FIELDS)
 TAIL_ROWS = 3
 BANDS = (8, 8)  # (lower, upper) bandwidths of the Newton matrix
 BAND_OFFSET = BANDS[0] + BANDS[1]  # A[i, j] is ab[j, BAND_OFFSET + i - j] (LAPACK layout)
+ALL_COLUMNS = (0, 1, 2, 3, 4, 5)
 
 # Layout of the parameter vector handed to the kernels.
 P_DS, P_C0, P_MASS, P_COMPLIANCE, P_ALPHA_AXIAL, P_EI, P_ALPHA, P_PT, P_PQ, P_STATIC, P_GRAVITY, P_GX, \
@@ -77,17 +78,14 @@ def nodal_moment(curvature, curvature_history, active, par):
 
 
 @numba.njit(cache=True)
-def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac_right, with_jacobian,
-             env_par=None, env_fields=None, env_cell=None, env_scratch=None, load=None):
-    """The six box equations of one cell, and their derivatives by the two nodes.
+def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac_right, with_jacobian):
+    """The six box equations of the rod in one cell, and their derivatives by the two nodes.
 
     Each row is a difference term over ``Δs`` plus a function ``G(u)`` of the
     cell means ``u = (y_l + y_r)/2`` (the rates are linear in ``u``), so
-    ``∂R/∂y_l = -D/Δs + ½ ∂G/∂u`` and ``∂R/∂y_r = D/Δs + ½ ∂G/∂u``. With an environment
-    (``env_par``, ``env_fields``, this cell's ``env_cell``: :mod:`fem_rod.solvers.box.environment`;
-    ``env_scratch``: its work space, allocated once per assembly) its load joins the momentum and
-    moment rows. ``load``: an explicit extra force (global x, y) and couple (z) per unstretched length
-    on the cell (Python hooks, docs/actuation.md §7), the force turned into the cell's mean frame like gravity.
+    ``∂R/∂y_l = -D/Δs + ½ ∂G/∂u`` and ``∂R/∂y_r = D/Δs + ½ ∂G/∂u``. The loads of the
+    surroundings and the explicit ones are added by :func:`assemble_rows` (a function of the
+    cell means as well).
     """
     ds, c0, mass = par[P_DS], par[P_C0], par[P_MASS]
     eps_slope = strain_slope(par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0)
@@ -125,24 +123,6 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     out[3] = (yr[3] - yl[3]) / ds + kb * vt - e * w
     out[4] = (yr[4] - yl[4]) / ds - kb
     out[5] = (mr - ml) / ds + e_pt * tn + e_pq * torque
-    if env_par is not None:   # the environment's load (docs/environment.md §5)
-        env_u, env_out, env_slopes, env_work, env_loads, env_jacobians = env_scratch
-        env_u[0], env_u[1], env_u[2], env_u[3], env_u[4], env_u[5] = tt, tn, vt, vn, 0.5 * (yl[4] + yr[4]), kb
-        hist_e, hist_theta = 0.5 * (hel + her), 0.5 * (hl[4] + hr[4])
-        planar_cell_terms(env_u, hist_e, hist_theta, par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0, env_par, env_fields,
-                          env_cell, env_out, env_slopes, with_jacobian, env_work, env_loads, env_jacobians)
-        out[0] += env_out[0]
-        out[1] += env_out[1]
-        out[5] += env_out[2]
-    load_t = load_n = 0.0
-    if load is not None:
-        theta = 0.5 * (yl[4] + yr[4])
-        cos_t, sin_t = np.cos(theta), np.sin(theta)
-        load_t = load[0] * cos_t + load[1] * sin_t
-        load_n = -load[0] * sin_t + load[1] * cos_t
-        out[0] += load_t
-        out[1] += load_n
-        out[5] += load[2]
     if not with_jacobian:
         return
     g = np.zeros((N_FIELDS, N_FIELDS))  # ∂G/∂u
@@ -173,14 +153,6 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     de_pq = p_q * e ** (p_q - 1) if p_q > 0 else 0.0
     g[5, 0] = eps_slope * (de_pt * tn + de_pq * torque)
     g[5, 1] = e_pt
-    if env_par is not None:
-        for j in range(N_FIELDS):
-            g[0, j] += env_slopes[0, j]
-            g[1, j] += env_slopes[1, j]
-            g[5, j] += env_slopes[2, j]
-    if load is not None:
-        g[0, 4] += load_n
-        g[1, 4] -= load_t
     for i in range(N_FIELDS):
         for j in range(N_FIELDS):
             jac_left[i, j] = 0.5 * g[i, j]
@@ -226,26 +198,6 @@ def end_rows(y, h, active, par, base, out, jac):
 
 
 @numba.njit(cache=True)
-def rows_of_cell(y, h, he, active, torque, par, out, jac_left, jac_right, with_jacobian, env_par, env_fields,
-                 env_cells, env_scratch, loads, k):
-    """:func:`box_rows` of cell ``k`` with the surroundings and the explicit loads the step has."""
-    if loads is None:   # (`is None` tests of arguments: numba prunes the branches it cannot type)
-        if env_par is None:
-            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1], torque[k], par, out,
-                     jac_left, jac_right, with_jacobian)
-        else:
-            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1], torque[k], par, out,
-                     jac_left, jac_right, with_jacobian, env_par, env_fields, env_cells[k], env_scratch)
-    else:
-        if env_par is None:
-            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1], torque[k], par, out,
-                     jac_left, jac_right, with_jacobian, None, None, None, None, loads[k])
-        else:
-            box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1], torque[k], par, out,
-                     jac_left, jac_right, with_jacobian, env_par, env_fields, env_cells[k], env_scratch, loads[k])
-
-
-@numba.njit(cache=True)
 def assemble(y, inputs, ab, rhs, with_jacobian):
     """Residual ``rhs`` (flat, rows ordered tail BC, boxes, head BC) and band matrix ``ab``.
 
@@ -256,7 +208,14 @@ def assemble(y, inputs, ab, rhs, with_jacobian):
     when the scene has none; ``loads`` (N-1, 3) explicit extra loads of the cells (global f_x, f_y and
     q_z), or None. ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`).
     """
-    h, he, active, torque, par, env_par, env_fields, env_cells, loads = inputs
+    assemble_rows(y, *inputs, ab, rhs, with_jacobian)
+
+
+@numba.njit(cache=True)
+def assemble_rows(y, h, he, active, torque, par, env_par, env_fields, env_cells, loads, ab, rhs, with_jacobian):
+    """:func:`assemble` with its inputs unpacked: the rod's rows of each cell (:func:`box_rows`), then the
+    surroundings' load (:func:`add_surroundings`) and the explicit loads (:func:`add_explicit_loads`) added to
+    the momentum and moment rows. ``env_par`` or ``loads`` None: numba compiles without that part."""
     n_nodes = y.shape[0]
     offset = BAND_OFFSET
     last = n_nodes - 1
@@ -271,11 +230,10 @@ def assemble(y, inputs, ab, rhs, with_jacobian):
     out = np.empty(N_FIELDS)
     jac_left = np.empty((N_FIELDS, N_FIELDS))
     jac_right = np.empty((N_FIELDS, N_FIELDS))
-    env_scratch = planar_scratch()   # the environment's work space (unused without one)
     for k in range(last):
         row0 = TAIL_ROWS + N_FIELDS * k
-        rows_of_cell(y, h, he, active, torque, par, out, jac_left, jac_right, with_jacobian, env_par, env_fields,
-                     env_cells, env_scratch, loads, k)
+        box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1], torque[k], par, out,
+                 jac_left, jac_right, with_jacobian)
         for i in range(N_FIELDS):
             rhs[row0 + i] = out[i]
         if not with_jacobian:
@@ -287,3 +245,66 @@ def assemble(y, inputs, ab, rhs, with_jacobian):
                 ab[col, offset + row - col] = jac_left[i, j]
                 col += N_FIELDS
                 ab[col, offset + row - col] = jac_right[i, j]
+    if env_par is not None:
+        add_surroundings(y, h, he, par, env_par, env_fields, env_cells, ab, rhs, with_jacobian)
+    if loads is not None:
+        add_explicit_loads(y, loads, ab, rhs, with_jacobian)
+
+
+@numba.njit(cache=True, inline="always")
+def add_to_cell(ab, rhs, k, row, value, slopes, i, columns, with_jacobian):
+    """Add ``value`` to row ``row`` (0–5) of cell ``k``'s box and, with the Jacobian, ``½ slopes[i, j]`` by
+    field ``j`` of both its nodes, for each ``j`` in ``columns`` (a function of the cell means)."""
+    row = TAIL_ROWS + N_FIELDS * k + row
+    rhs[row] += value
+    if with_jacobian:
+        for j in columns:
+            col = N_FIELDS * k + j
+            ab[col, BAND_OFFSET + row - col] += 0.5 * slopes[i, j]
+            col += N_FIELDS
+            ab[col, BAND_OFFSET + row - col] += 0.5 * slopes[i, j]
+
+
+@numba.njit(cache=True)
+def add_surroundings(y, h, he, par, env_par, env_fields, env_cells, ab, rhs, with_jacobian):
+    """Add the surroundings' (f·τ, f·n, q·k) of each cell (docs/environment.md §5) to its momentum rows and
+    moment row: a uniform law (:func:`~fem_rod.solvers.box.environment.planar_is_uniform`, decided once per
+    assembly; no couple) with the obstacles, analytic, or any other law
+    (:func:`~fem_rod.solvers.box.environment.planar_general_terms`)."""
+    u, out, slopes, work, loads, jacobians = planar_scratch()
+    compliance, alpha_axial, c0 = par[P_COMPLIANCE], par[P_ALPHA_AXIAL], par[P_C0]
+    uniform = planar_is_uniform(env_par)
+    for k in range(y.shape[0] - 1):
+        for i in range(N_FIELDS):
+            u[i] = 0.5 * (y[k, i] + y[k + 1, i])
+        strain_history = 0.5 * (he[k] + he[k + 1])
+        planar_cell_terms(u, strain_history, 0.5 * (h[k, THETA] + h[k + 1, THETA]), compliance, alpha_axial, c0,
+                          env_par, uniform, env_fields, env_cells, k, out, slopes, with_jacobian, work, loads,
+                          jacobians)
+        if uniform:   # (no couple; the slopes by the fields it reads)
+            add_to_cell(ab, rhs, k, 0, out[0], slopes, 0, PLANAR_INPUTS, with_jacobian)
+            add_to_cell(ab, rhs, k, 1, out[1], slopes, 1, PLANAR_INPUTS, with_jacobian)
+        else:
+            add_to_cell(ab, rhs, k, 0, out[0], slopes, 0, ALL_COLUMNS, with_jacobian)
+            add_to_cell(ab, rhs, k, 1, out[1], slopes, 1, ALL_COLUMNS, with_jacobian)
+            add_to_cell(ab, rhs, k, CURV, out[2], slopes, 2, ALL_COLUMNS, with_jacobian)
+
+
+@numba.njit(cache=True)
+def add_explicit_loads(y, loads, ab, rhs, with_jacobian):
+    """Add the explicit loads (N-1, 3) of the cells (global f_x, f_y and q_z per unstretched length: Python
+    hooks, docs/actuation.md §7) to the momentum and moment rows, the force turned into the cell's mean frame
+    like gravity."""
+    for k in range(y.shape[0] - 1):
+        theta = 0.5 * (y[k, THETA] + y[k + 1, THETA])
+        cos_t, sin_t = np.cos(theta), np.sin(theta)
+        load_t = loads[k, 0] * cos_t + loads[k, 1] * sin_t
+        load_n = -loads[k, 0] * sin_t + loads[k, 1] * cos_t
+        row0 = TAIL_ROWS + N_FIELDS * k
+        rhs[row0] += load_t
+        rhs[row0 + 1] += load_n
+        rhs[row0 + CURV] += loads[k, 2]
+        if with_jacobian:
+            for row, slope in ((row0, load_n), (row0 + 1, -load_t)):
+                for col in (N_FIELDS * k + THETA, N_FIELDS * (k + 1) + THETA):
+                    ab[col, BAND_OFFSET + row - col] += 0.5 * slope

@@ -60,7 +60,9 @@ import numpy as np
 from fem_rod.physics.material import moment_component, strain_from_tension
 from fem_rod.physics.rotations import C_matrix, C_matrix_beta, relative_rotation_vector_into, tan_over_x
 from fem_rod.solvers import newton
-from fem_rod.solvers.box.environment import spatial_cell_loads
+from fem_rod.constants import COMPLEX_STEP
+from fem_rod.physics.environment import EP_ROLL_ARM, EP_ROLL_RADIUS
+from fem_rod.solvers.box.environment import spatial_cell_loads, spatial_scratch
 
 N_FIELDS = 13
 T_TAN, T_NOR, T_BIN, V_TAN, V_NOR, V_BIN, BETA0, BETA1, BETA2, BETA3, K_TAN, K_NOR, K_BIN = range(N_FIELDS)
@@ -88,8 +90,10 @@ N_END = 14
 P_TAIL = P_GZ + 1
 P_HEAD = P_TAIL + N_END
 N_PARAMS = P_HEAD + N_END
-
-COMPLEX_STEP = 1e-30
+# The surroundings' load (force, couple) joins these rows of a box, and reads these cell inputs: T_τ (the
+# stretch), V, β (the frame and the position) and ω̄ (only a rolling section); not T_n, T_b, Ω.
+ENVIRONMENT_ROWS = (0, 1, 2, K_TAN, K_NOR, K_BIN)
+ENVIRONMENT_INPUTS = (T_TAN, V_TAN, V_NOR, V_BIN, BETA0, BETA1, BETA2, BETA3, N_FIELDS, N_FIELDS + 1, N_FIELDS + 2)
 
 
 @numba.njit(cache=True)
@@ -145,10 +149,10 @@ def nodal_angular_velocities(y, beta_past, omega_coef):
 
 
 @numba.njit(cache=True)
-def cell_terms(z, data, par, out, env_par=None, env_fields=None, env_cell=None, load=None):
-    """G(ū, ω̄): every term of the 13 box rows except the differences (``z = [ū, ω̄]``); with an
-    environment (:mod:`fem_rod.solvers.box.environment`) its load joins the momentum and moment rows;
-    ``load``: an explicit extra force and couple per unstretched length (global, 6 values) or None."""
+def cell_terms(z, data, par, out, load=None):
+    """G(ū, ω̄): every term of the rod's 13 box rows except the differences (``z = [ū, ω̄]``; the
+    surroundings' load is added by :func:`add_surroundings`); ``load``: an explicit extra force and couple
+    per unstretched length (global, 6 values) or None."""
     ds, c0, mass = par[P_DS], par[P_C0], par[P_MASS]
     alpha, rotary = par[P_ALPHA], par[P_ROTARY]
     tt, tn, tb = z[0], z[1], z[2]
@@ -199,8 +203,6 @@ def cell_terms(z, data, par, out, env_par=None, env_fields=None, env_cell=None, 
     out[10] = kn * mb - kb * mn + e_pq * data[D_TORQUE] - rotary * twist_rate
     out[11] = kb * mt - kt * mb - e_pt * tb + e_pq * data[D_TORQUE + 1] - rotary * wt * wb
     out[12] = kt * mn - kn * mt + e_pt * tn + e_pq * data[D_TORQUE + 2] + rotary * wt * wn
-    if env_par is not None:   # the environment's load (docs/environment.md §5)
-        spatial_cell_loads(z, e, c0, env_par, env_fields, env_cell, out)
     if load is not None:   # C(β̄) f / |β̄|², C(β̄) q / |β̄|²: the global loads in the cell's mean frame
         scale = 1.0 / (b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3)
         for offset, row in ((0, 0), (3, 10)):
@@ -214,18 +216,12 @@ def cell_terms(z, data, par, out, env_par=None, env_fields=None, env_cell=None, 
 
 
 @numba.njit(cache=True)
-def cell_terms_of(z, data, par, out, env_par, env_fields, env_cells, loads, k):
-    """:func:`cell_terms` of cell ``k`` with the environment and the explicit loads the step has."""
-    if loads is None:   # (simple `is None` tests: numba prunes the branches it cannot type)
-        if env_par is None:
-            cell_terms(z, data, par, out)
-        else:
-            cell_terms(z, data, par, out, env_par, env_fields, env_cells[k])
+def cell_terms_of(z, data, par, out, loads, k):
+    """:func:`cell_terms` of cell ``k`` with the explicit loads, if the step has them."""
+    if loads is None:   # (a simple `is None` test: numba prunes the branch it cannot type)
+        cell_terms(z, data, par, out)
     else:
-        if env_par is None:
-            cell_terms(z, data, par, out, None, None, None, loads[k])
-        else:
-            cell_terms(z, data, par, out, env_par, env_fields, env_cells[k], loads[k])
+        cell_terms(z, data, par, out, loads[k])
 
 
 @numba.njit(cache=True)
@@ -300,8 +296,14 @@ def assemble(y, inputs, ab, rhs, with_jacobian):
     ``env_cells`` (one row a cell): the surroundings, or None when the scene has none; ``loads`` (N-1, 6):
     explicit extra force and couple of the cells (global), or None.
     """
-    (history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, env_par, env_fields,
-     env_cells, loads) = inputs
+    assemble_rows(y, *inputs, ab, rhs, with_jacobian)
+
+
+@numba.njit(cache=True)
+def assemble_rows(y, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, env_par,
+                  env_fields, env_cells, loads, ab, rhs, with_jacobian):
+    """:func:`assemble` with its inputs unpacked (``env_par`` or ``loads`` None: numba compiles without that
+    part): the rod's rows, then the surroundings' load (:func:`add_surroundings`)."""
     n_nodes = y.shape[0]
     last = n_nodes - 1
     offset = BAND_OFFSET
@@ -358,7 +360,7 @@ def assemble(y, inputs, ab, rhs, with_jacobian):
         data[D_TWIST_HISTORY] = 0.5 * (twist_history[k] + twist_history[k + 1])
         for i in range(N_FIELDS):
             z[i] = 0.5 * (y[k, i] + y[k + 1, i])
-        cell_terms_of(z, data, par, g, env_par, env_fields, env_cells, loads, k)
+        cell_terms_of(z, data, par, g, loads, k)
         row0 = TAIL_ROWS + N_FIELDS * k
         for i in range(K_TAN):
             rhs[row0 + i] = (y[k + 1, i] - y[k, i]) / ds + g[i]
@@ -370,20 +372,72 @@ def assemble(y, inputs, ab, rhs, with_jacobian):
             for i in range(N_CELL_INPUTS):
                 z_c[i] = z[i]
             z_c[j] += 1j * COMPLEX_STEP
-            cell_terms_of(z_c, data, par, g_c, env_par, env_fields, env_cells, loads, k)
+            cell_terms_of(z_c, data, par, g_c, loads, k)
             for i in range(N_FIELDS):
                 g_z[i, j] = g_c[i].imag / COMPLEX_STEP
         for i in range(N_FIELDS):
             row = row0 + i
-            for side in range(2):
-                node = k + side
-                sign = 2.0 * side - 1.0
-                for j in range(N_FIELDS):
-                    value = 0.5 * g_z[i, j]
-                    if j == i:
-                        value += sign * slopes[i] / ds
-                    if BETA0 <= j <= BETA3:
-                        for c in range(3):
-                            value += 0.5 * g_z[i, N_FIELDS + c] * omega_beta[node, c, j - BETA0]
-                    col = N_FIELDS * node + j
-                    ab[col, offset + row - col] = value
+            for side in range(2):   # the difference term
+                col = N_FIELDS * (k + side) + i
+                ab[col, offset + row - col] += (2.0 * side - 1.0) * slopes[i] / ds
+            for j in range(N_CELL_INPUTS):
+                add_cell_slope(ab, k, row, j, g_z[i, j], omega_beta)
+    if env_par is not None:
+        add_surroundings(y, omega, omega_beta, strain_history, par, env_par, env_fields, env_cells, ab, rhs,
+                         with_jacobian)
+
+
+@numba.njit(cache=True, inline="always")
+def add_cell_slope(ab, k, row, j, slope, omega_beta):
+    """Add to row ``row`` the part ``½ slope`` by each node of cell ``k`` of ``slope = ∂G/∂z_j`` (``z`` the
+    cell means: field ``j`` < 13 of the two nodes, or ω̄'s component ``j - 13``, through ∂ω/∂β of each node)."""
+    for side in range(2):
+        node = k + side
+        if j < N_FIELDS:
+            col = N_FIELDS * node + j
+            ab[col, BAND_OFFSET + row - col] += 0.5 * slope
+        else:
+            for b in range(4):
+                col = N_FIELDS * node + BETA0 + b
+                ab[col, BAND_OFFSET + row - col] += 0.5 * slope * omega_beta[node, j - N_FIELDS, b]
+
+
+@numba.njit(cache=True)
+def add_surroundings(y, omega, omega_beta, strain_history, par, env_par, env_fields, env_cells, ab, rhs,
+                     with_jacobian):
+    """Add the surroundings' load of each cell (docs/environment.md §5:
+    :func:`fem_rod.solvers.box.environment.spatial_cell_loads`, the force to the momentum rows, the couple to
+    the moment rows) and, with the Jacobian, its derivatives by complex step in the cell inputs it reads
+    (:data:`ENVIRONMENT_INPUTS`)."""
+    c0 = par[P_C0]
+    z = np.empty(N_CELL_INPUTS)
+    z_c = np.empty(N_CELL_INPUTS, np.complex128)
+    out = np.empty(6)
+    out_c = np.empty(6, np.complex128)
+    scratch = spatial_scratch(z)
+    scratch_c = spatial_scratch(z_c)
+    rolls = env_par[EP_ROLL_RADIUS] > 0.0 or env_par[EP_ROLL_ARM] > 0.0
+    n_inputs = len(ENVIRONMENT_INPUTS) if rolls else len(ENVIRONMENT_INPUTS) - 3   # ω̄ only when it rolls
+    for k in range(y.shape[0] - 1):
+        for i in range(N_FIELDS):
+            z[i] = 0.5 * (y[k, i] + y[k + 1, i])
+        for c in range(3):
+            z[N_FIELDS + c] = 0.5 * (omega[k, c] + omega[k + 1, c])
+        strain_history_k = 0.5 * (strain_history[k] + strain_history[k + 1])
+        e = 1.0 + nodal_strain(z[T_TAN], strain_history_k, par)
+        cell = env_cells[k]
+        spatial_cell_loads(z, e, c0, env_par, env_fields, cell, out, scratch)
+        row0 = TAIL_ROWS + N_FIELDS * k
+        for i in range(6):
+            rhs[row0 + ENVIRONMENT_ROWS[i]] += out[i]
+        if not with_jacobian:
+            continue
+        for column in range(n_inputs):
+            j = ENVIRONMENT_INPUTS[column]
+            for i in range(N_CELL_INPUTS):
+                z_c[i] = z[i]
+            z_c[j] += 1j * COMPLEX_STEP
+            e_c = 1.0 + nodal_strain(z_c[T_TAN], strain_history_k, par)
+            spatial_cell_loads(z_c, e_c, c0, env_par, env_fields, cell, out_c, scratch_c)
+            for i in range(6):
+                add_cell_slope(ab, k, row0 + ENVIRONMENT_ROWS[i], j, out_c[i].imag / COMPLEX_STEP, omega_beta)
