@@ -75,31 +75,46 @@ def planar_is_uniform(env_par):
 
 @numba.njit(cache=True, inline="always")   # in the rows: a call passing its arrays cost more than the law
 def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par, out, slopes, with_slopes, work):
-    """The uniform planar law (:func:`planar_is_uniform`, obstacles aside) in the cell's frame into ``out``:
-    the carried ground's ``e cos φ (F_τ, F_n)`` (:func:`fem_rod.physics.friction.friction_and_slopes`), the
-    in-plane gravity (:func:`fem_rod.physics.environment.in_plane_gravity`) and the medium's drag
-    (:func:`fem_rod.physics.environment.medium_loads`, evaluated in the cell's frame), no couple; with
-    ``with_slopes`` its analytic ∂/∂u into ``slopes`` (3, 6; 7 times cheaper than complex steps, checked
-    against them in tests/test_environment_laws.py). ``work`` (4, ≥3): real scratch. The same law as
-    :func:`planar_cell_loads` to round-off.
-
-    Only rows 0, 1 at :data:`PLANAR_INPUTS` are written: the other
-    entries of ``slopes`` are zero for this law and are left as they are (zero in a fresh scratch)."""
+    """The uniform planar law (:func:`planar_is_uniform`, obstacles aside) in the cell's frame into ``out``
+    (:func:`planar_uniform_loads` at the cell means ``u``); with ``with_slopes`` its ∂/∂u into ``slopes`` (3, 6),
+    of which only rows 0, 1 at :data:`PLANAR_INPUTS` are written (the others are zero for this law and are
+    left as they are)."""
     e = 1.0 + strain_from_tension(u[0], strain_history, compliance, alpha_axial, c0)
+    f_t, f_n, d_t0, d_n0, d_t2, d_t3, d_n2, d_n3, d_t4, d_n4 = planar_uniform_loads(
+        e, strain_slope(compliance, alpha_axial, c0), u[2], u[3], u[4], env_par, with_slopes, work)
+    out[0], out[1], out[2] = f_t, f_n, 0.0
+    if with_slopes:
+        slopes[0, 0], slopes[1, 0] = d_t0, d_n0
+        slopes[0, 2], slopes[0, 3], slopes[1, 2], slopes[1, 3] = d_t2, d_t3, d_n2, d_n3
+        slopes[0, 4], slopes[1, 4] = d_t4, d_n4
+
+
+@numba.njit(cache=True, inline="always")
+def planar_uniform_loads(e, de, v_t, v_n, theta, env_par, with_slopes, work):
+    """The uniform planar law (:func:`planar_is_uniform`, obstacles aside) in the cell's frame: the carried
+    ground's ``e cos φ (F_τ, F_n)`` (:func:`fem_rod.physics.friction.friction_and_slopes`), the in-plane gravity
+    (:func:`fem_rod.physics.environment.in_plane_gravity`) and the medium's drag
+    (:func:`fem_rod.physics.environment.medium_loads`, evaluated in the cell's frame), no couple; the same law
+    as :func:`planar_cell_loads` to round-off.
+
+    ``e`` the stretch and ``de`` its slope by T_τ, ``(v_t, v_n)`` the cell's velocity, ``theta`` its angle;
+    ``work`` (4, ≥3): real scratch. Returns ``(f_τ, f_n)`` and, with ``with_slopes`` (else zeros), their
+    analytic derivatives by T_τ, V_τ, V_n and θ: ``(∂f_τ/∂T_τ, ∂f_n/∂T_τ, ∂f_τ/∂V_τ, ∂f_τ/∂V_n, ∂f_n/∂V_τ,
+    ∂f_n/∂V_n, ∂f_τ/∂θ, ∂f_n/∂θ)`` (7 times cheaper than complex steps, checked against them in
+    tests/test_environment_laws.py). Scalars in and out: in the rows' loop this ran 40 % faster than arrays."""
     f_t = f_n = d_t0 = d_n0 = d_t2 = d_t3 = d_n2 = d_n3 = d_t4 = d_n4 = 0.0
     if env_par[law.EP_GROUND] > 0.0:
         load = env_par[law.EP_SLOPE_COS]
-        g_t, g_n, dtt, dtn, dnt, dnn = friction_and_slopes(u[2], u[3], env_par[law.EP_KAPPA2], env_par[law.EP_KF],
+        g_t, g_n, dtt, dtn, dnt, dnn = friction_and_slopes(v_t, v_n, env_par[law.EP_KAPPA2], env_par[law.EP_KF],
                                                            env_par[law.EP_KB], env_par[law.EP_EPSV])
         f_t, f_n = e * load * g_t, e * load * g_n
         if with_slopes:
-            de = strain_slope(compliance, alpha_axial, c0)
             d_t0, d_n0 = de * load * g_t, de * load * g_n
             d_t2, d_t3 = e * load * dtt, e * load * dtn
             d_n2, d_n3 = e * load * dnt, e * load * dnn
         if env_par[law.EP_SLOPE_SIN] != 0.0:
             # gravity's in-plane part G = -g sin φ û in the local axes: (G·τ, G·n), ∂/∂θ = (G·n, -G·τ)
-            cos_t, sin_t = np.cos(u[4]), np.sin(u[4])
+            cos_t, sin_t = np.cos(theta), np.sin(theta)
             gx, gy = law.in_plane_gravity(env_par)
             g_t = gx * cos_t + gy * sin_t
             g_n = -gx * sin_t + gy * cos_t
@@ -107,7 +122,7 @@ def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par
             f_n += g_n
             d_t4, d_n4 = g_n, -g_t
     if env_par[law.EP_MEDIUM] > 0.0:
-        g_t, g_n = drag_in_cell_frame(u[2], u[3], env_par, work)
+        g_t, g_n = drag_in_cell_frame(v_t, v_n, env_par, work)
         f_t += g_t
         f_n += g_n
         if with_slopes:   # linear in V: its slopes are the law at V = τ and at V = n
@@ -117,11 +132,7 @@ def planar_uniform_terms(u, strain_history, compliance, alpha_axial, c0, env_par
             g_t, g_n = drag_in_cell_frame(0.0, 1.0, env_par, work)
             d_t3 += g_t
             d_n3 += g_n
-    out[0], out[1], out[2] = f_t, f_n, 0.0
-    if with_slopes:
-        slopes[0, 0], slopes[1, 0] = d_t0, d_n0
-        slopes[0, 2], slopes[0, 3], slopes[1, 2], slopes[1, 3] = d_t2, d_t3, d_n2, d_n3
-        slopes[0, 4], slopes[1, 4] = d_t4, d_n4
+    return f_t, f_n, d_t0, d_n0, d_t2, d_t3, d_n2, d_n3, d_t4, d_n4
 
 
 @numba.njit(cache=True, inline="always")

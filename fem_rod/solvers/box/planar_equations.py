@@ -42,7 +42,9 @@ import numpy as np
 
 from fem_rod.physics.material import moment_component, strain_from_tension, strain_slope
 from fem_rod.solvers import newton
-from fem_rod.solvers.box.environment import PLANAR_INPUTS, planar_cell_terms, planar_is_uniform, planar_scratch
+from fem_rod.physics.environment import CELL_FREE, EP_OBSTACLE_SLOTS
+from fem_rod.solvers.box.environment import (PLANAR_INPUTS, planar_general_terms, planar_is_uniform,
+                                             planar_obstacle_terms, planar_scratch, planar_uniform_loads)
 
 
 N_FIELDS = 6
@@ -77,15 +79,18 @@ def nodal_moment(curvature, curvature_history, active, par):
     return moment_component(par[P_EI], curvature, par[P_C0] * curvature + curvature_history, par[P_ALPHA], active)
 
 
-@numba.njit(cache=True)
-def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac_right, with_jacobian):
-    """The six box equations of the rod in one cell, and their derivatives by the two nodes.
+@numba.njit(cache=True, inline="always")
+def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac_right, with_jacobian,
+             uniform_law=None, work=None):
+    """The six box equations of one cell, and their derivatives by the two nodes.
 
     Each row is a difference term over ``Δs`` plus a function ``G(u)`` of the
     cell means ``u = (y_l + y_r)/2`` (the rates are linear in ``u``), so
-    ``∂R/∂y_l = -D/Δs + ½ ∂G/∂u`` and ``∂R/∂y_r = D/Δs + ½ ∂G/∂u``. The loads of the
-    surroundings and the explicit ones are added by :func:`assemble_rows` (a function of the
-    cell means as well).
+    ``∂R/∂y_l = -D/Δs + ½ ∂G/∂u`` and ``∂R/∂y_r = D/Δs + ½ ∂G/∂u``. ``uniform_law``: the
+    environment's parameters when its law is uniform
+    (:func:`~fem_rod.solvers.box.environment.planar_uniform_loads`, ``work`` its scratch), whose load
+    joins ``G`` here; the loads of any other law and the explicit ones are added by
+    :func:`assemble_rows`.
     """
     ds, c0, mass = par[P_DS], par[P_C0], par[P_MASS]
     eps_slope = strain_slope(par[P_COMPLIANCE], par[P_ALPHA_AXIAL], c0)
@@ -123,6 +128,12 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     out[3] = (yr[3] - yl[3]) / ds + kb * vt - e * w
     out[4] = (yr[4] - yl[4]) / ds - kb
     out[5] = (mr - ml) / ds + e_pt * tn + e_pq * torque
+    f_t = f_n = d_t0 = d_n0 = d_t2 = d_t3 = d_n2 = d_n3 = d_t4 = d_n4 = 0.0
+    if uniform_law is not None:   # the surroundings' load (docs/environment.md §5)
+        f_t, f_n, d_t0, d_n0, d_t2, d_t3, d_n2, d_n3, d_t4, d_n4 = planar_uniform_loads(
+            e, eps_slope, vt, vn, 0.5 * (yl[4] + yr[4]), uniform_law, with_jacobian, work)
+        out[0] += f_t
+        out[1] += f_n
     if not with_jacobian:
         return
     g = np.zeros((N_FIELDS, N_FIELDS))  # ∂G/∂u
@@ -153,6 +164,15 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
     de_pq = p_q * e ** (p_q - 1) if p_q > 0 else 0.0
     g[5, 0] = eps_slope * (de_pt * tn + de_pq * torque)
     g[5, 1] = e_pt
+    if uniform_law is not None:
+        g[0, 0] += d_t0
+        g[1, 0] += d_n0
+        g[0, 2] += d_t2
+        g[0, 3] += d_t3
+        g[1, 2] += d_n2
+        g[1, 3] += d_n3
+        g[0, 4] += d_t4
+        g[1, 4] += d_n4
     for i in range(N_FIELDS):
         for j in range(N_FIELDS):
             jac_left[i, j] = 0.5 * g[i, j]
@@ -213,9 +233,10 @@ def assemble(y, inputs, ab, rhs, with_jacobian):
 
 @numba.njit(cache=True)
 def assemble_rows(y, h, he, active, torque, par, env_par, env_fields, env_cells, loads, ab, rhs, with_jacobian):
-    """:func:`assemble` with its inputs unpacked: the rod's rows of each cell (:func:`box_rows`), then the
-    surroundings' load (:func:`add_surroundings`) and the explicit loads (:func:`add_explicit_loads`) added to
-    the momentum and moment rows. ``env_par`` or ``loads`` None: numba compiles without that part."""
+    """:func:`assemble` with its inputs unpacked: the rod's rows of each cell (:func:`box_rows`) with the
+    surroundings' load of a uniform law, then any other law's load
+    (:func:`add_surroundings`) and the explicit loads (:func:`add_explicit_loads`) added to the momentum and
+    moment rows. ``env_par`` or ``loads`` None: numba compiles without that part."""
     n_nodes = y.shape[0]
     offset = BAND_OFFSET
     last = n_nodes - 1
@@ -230,10 +251,19 @@ def assemble_rows(y, h, he, active, torque, par, env_par, env_fields, env_cells,
     out = np.empty(N_FIELDS)
     jac_left = np.empty((N_FIELDS, N_FIELDS))
     jac_right = np.empty((N_FIELDS, N_FIELDS))
+    uniform = False
+    if env_par is not None:   # (decided once: deciding it in each cell cost as much as the law)
+        uniform = planar_is_uniform(env_par)
+    work = np.zeros((4, 3))
     for k in range(last):
         row0 = TAIL_ROWS + N_FIELDS * k
-        box_rows(y[k], y[k + 1], h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1], torque[k], par, out,
-                 jac_left, jac_right, with_jacobian)
+        yl, yr = y[k], y[k + 1]
+        if uniform:
+            box_rows(yl, yr, h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1], torque[k], par, out,
+                     jac_left, jac_right, with_jacobian, env_par, work)
+        else:
+            box_rows(yl, yr, h[k], h[k + 1], he[k], he[k + 1], active[k], active[k + 1], torque[k], par, out,
+                     jac_left, jac_right, with_jacobian)
         for i in range(N_FIELDS):
             rhs[row0 + i] = out[i]
         if not with_jacobian:
@@ -246,7 +276,7 @@ def assemble_rows(y, h, he, active, torque, par, env_par, env_fields, env_cells,
                 col += N_FIELDS
                 ab[col, offset + row - col] = jac_right[i, j]
     if env_par is not None:
-        add_surroundings(y, h, he, par, env_par, env_fields, env_cells, ab, rhs, with_jacobian)
+        add_surroundings(y, h, he, par, env_par, env_fields, env_cells, uniform, ab, rhs, with_jacobian)
     if loads is not None:
         add_explicit_loads(y, loads, ab, rhs, with_jacobian)
 
@@ -266,25 +296,32 @@ def add_to_cell(ab, rhs, k, row, value, slopes, i, columns, with_jacobian):
 
 
 @numba.njit(cache=True)
-def add_surroundings(y, h, he, par, env_par, env_fields, env_cells, ab, rhs, with_jacobian):
+def add_surroundings(y, h, he, par, env_par, env_fields, env_cells, uniform, ab, rhs, with_jacobian):
     """Add the surroundings' (f·τ, f·n, q·k) of each cell (docs/environment.md §5) to its momentum rows and
-    moment row: a uniform law (:func:`~fem_rod.solvers.box.environment.planar_is_uniform`, decided once per
-    assembly; no couple) with the obstacles, analytic, or any other law
-    (:func:`~fem_rod.solvers.box.environment.planar_general_terms`)."""
+    moment row, besides a uniform law's (added with the rod's rows, :func:`box_rows`): the obstacles'
+    analytic part for the cells that list candidates, or a law that is not uniform
+    (:func:`~fem_rod.solvers.box.environment.planar_general_terms`, obstacles included)."""
+    if uniform and not env_par[EP_OBSTACLE_SLOTS] > 0.0:
+        return
     u, out, slopes, work, loads, jacobians = planar_scratch()
     compliance, alpha_axial, c0 = par[P_COMPLIANCE], par[P_ALPHA_AXIAL], par[P_C0]
-    uniform = planar_is_uniform(env_par)
     for k in range(y.shape[0] - 1):
+        if uniform and env_cells[k, CELL_FREE] < 0.0:   # (most cells list no obstacle)
+            continue
         for i in range(N_FIELDS):
             u[i] = 0.5 * (y[k, i] + y[k + 1, i])
         strain_history = 0.5 * (he[k] + he[k + 1])
-        planar_cell_terms(u, strain_history, 0.5 * (h[k, THETA] + h[k + 1, THETA]), compliance, alpha_axial, c0,
-                          env_par, uniform, env_fields, env_cells, k, out, slopes, with_jacobian, work, loads,
-                          jacobians)
-        if uniform:   # (no couple; the slopes by the fields it reads)
+        if uniform:   # the obstacles alone (no couple; the slopes by the fields they read)
+            out[:] = 0.0
+            slopes[:, :] = 0.0
+            planar_obstacle_terms(u, strain_history, compliance, alpha_axial, c0, env_par, env_fields,
+                                  env_cells[k], out, slopes, True, with_jacobian, work, jacobians)
             add_to_cell(ab, rhs, k, 0, out[0], slopes, 0, PLANAR_INPUTS, with_jacobian)
             add_to_cell(ab, rhs, k, 1, out[1], slopes, 1, PLANAR_INPUTS, with_jacobian)
         else:
+            planar_general_terms(u, strain_history, 0.5 * (h[k, THETA] + h[k + 1, THETA]), compliance, alpha_axial,
+                                 c0, env_par, env_fields, env_cells[k], out, slopes, with_jacobian, work, loads,
+                                 jacobians)
             add_to_cell(ab, rhs, k, 0, out[0], slopes, 0, ALL_COLUMNS, with_jacobian)
             add_to_cell(ab, rhs, k, 1, out[1], slopes, 1, ALL_COLUMNS, with_jacobian)
             add_to_cell(ab, rhs, k, CURV, out[2], slopes, 2, ALL_COLUMNS, with_jacobian)
