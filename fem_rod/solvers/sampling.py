@@ -62,28 +62,51 @@ def to_global(frames: np.ndarray, local: np.ndarray) -> np.ndarray:
     return np.einsum("nij,ni->nj", frames, local)
 
 
-def environment_force(primal: PrimalFields, scene: Scene, static: bool = False) -> np.ndarray:
+@dataclass(frozen=True)
+class Surroundings:
+    """What sampling reads of the scene's surroundings, worked out once per solver: ``on`` (the scene has
+    surroundings), their law's parameters without the obstacles and field programs
+    (:func:`fem_rod.physics.environment.environment_parameters`) and the gravity vector."""
+
+    on: bool
+    par: np.ndarray
+    fields: np.ndarray
+    gravity: np.ndarray
+
+
+def surroundings_of(scene: Scene) -> Surroundings:
+    """The :class:`Surroundings` of a scene (a solver keeps it: a sample every step would otherwise build them)."""
+    par, fields = environment_parameters(scene, with_obstacles=False)   # the obstacles' forces are added apart
+    return Surroundings(environment_of(scene) is not None, par, fields, gravity_vector(scene))
+
+
+def environment_force(primal: PrimalFields, scene: Scene, static: bool = False,
+                      surroundings: Optional[Surroundings] = None) -> np.ndarray:
     """The environment's force per unstretched length at the nodes (:mod:`fem_rod.physics.environment`),
     without the slope's gravity (the energy budget's gravity work), from the sampled fields."""
-    par, fields = environment_parameters(scene, with_obstacles=False)   # the obstacles' forces are added below
+    surroundings = surroundings_of(scene) if surroundings is None else surroundings
     velocity = np.zeros_like(primal.V) if static else primal.V
     force, _ = environment_loads_at_nodes(primal.r, velocity, primal.omega, primal.frames[:, 0], 1.0 + primal.eps,
-                                          par, fields)
+                                          surroundings.par, surroundings.fields)
     if scene.obstacles is not None:   # with the obstacles' contact forces (docs/obstacles.md §4)
         force = force + (primal.obstacle_force if primal.obstacle_force is not None and not static else
                          sampled_force(scene.obstacles, scene.body.radius, primal.r, velocity, 1.0 + primal.eps,
                                        primal.at_cells))
-    return force - gravity_vector(scene)
+    return force - surroundings.gravity
 
 
-def complete_sample(primal: PrimalFields, scene: Scene, static: bool = False, muscles=None) -> Sample:
+def complete_sample(primal: PrimalFields, scene: Scene, static: bool = False, muscles=None,
+                    surroundings: Optional[Surroundings] = None) -> Sample:
     """The full :class:`Sample` (every name of ``SAMPLE_FIELDS``) from a solver's primal fields;
-    ``muscles``: the local (M_act, Q) at the nodes when Python hooks add to the scene's (else computed)."""
+    ``muscles``: the local (M_act, Q) at the nodes when Python hooks add to the scene's (else computed);
+    ``surroundings``: the solver's :func:`surroundings_of` the scene (else worked out here)."""
+    surroundings = surroundings_of(scene) if surroundings is None else surroundings
     frames, velocity = primal.frames, primal.V
     tangent = frames[:, 0]
     normal = frames[:, 1] if scene.dim == 2 else in_plane_normal(tangent)
     stretch = 1.0 + primal.eps
-    force = np.zeros_like(velocity) if environment_of(scene) is None else environment_force(primal, scene, static)
+    force = (environment_force(primal, scene, static, surroundings) if surroundings.on
+             else np.zeros_like(velocity))
     active_local, torque_local = (muscle_loads(scene.actuation, scene.body, primal.s, primal.t) if muscles is None
                                   else muscles)
     torque = stretch[:, None] ** scene.body.moment_powers[1] * to_global(frames, torque_local)

@@ -17,6 +17,7 @@ from fem_rod.physics.environment import EP_OBSTACLE_SLOTS
 from fem_rod.solvers.base import require_features
 from fem_rod.solvers.box.environment import BoxEnvironment
 from fem_rod.solvers.box.obstacles import BoxObstacles
+from fem_rod.solvers.sampling import surroundings_of
 from fem_rod.solvers.state import pack_levels, unpack_levels
 from fem_rod.time_schemes import get_scheme
 
@@ -33,6 +34,7 @@ class BoxLevels:
             raise ValueError(f"{type(self).__name__} needs a scene with dim = {self.dim}")
         require_features(scene, "box", ends=True, loads=True, static=True, natural_curvature=True)
         self.scene = scene
+        self._surroundings = surroundings_of(scene)
         self.static = end_conditions.is_static(scene)
         self.scheme = get_scheme(scene.numerics.scheme)
         n = scene.numerics.N

@@ -300,4 +300,5 @@ class PlanarBoxSolver(BoxLevels):
             Omega=y[:, CURV, None] * binormal, Omega_dot=rate[:, CURV, None] * binormal,
             omega=rate[:, THETA, None] * binormal, eps=level.eps.copy(), at_cells=True,
             obstacle_force=self._sampled_obstacle_force(level, velocity))
-        return complete_sample(primal, self.scene, self.static, muscles if self.hooks is not None else None)
+        return complete_sample(primal, self.scene, self.static, muscles if self.hooks is not None else None,
+                               self._surroundings)

@@ -242,4 +242,5 @@ class SpatialBoxSolver(BoxLevels):
             V=np.zeros((self.s.size, 3)) if self.static else glob(y[:, eq.VELOCITY]), T=glob(y[:, eq.TENSION]),
             M=glob(moment), Omega=glob(curvature), Omega_dot=glob(curvature_rate), omega=glob(level.omega),
             eps=level.eps.copy(), at_cells=True)
-        return complete_sample(primal, self.scene, self.static, muscles if self.hooks is not None else None)
+        return complete_sample(primal, self.scene, self.static, muscles if self.hooks is not None else None,
+                               self._surroundings)

@@ -38,7 +38,7 @@ from fem_rod.solvers.base import StepReport
 from fem_rod.trajectory import Sample
 from fem_rod.solvers.fem import compat, snes as newton
 from fem_rod.solvers.fem.environment import FemEnvironment
-from fem_rod.solvers.sampling import complete_sample
+from fem_rod.solvers.sampling import complete_sample, surroundings_of
 from fem_rod.time_schemes import get_scheme
 
 PETSc = compat.PETSc
@@ -55,6 +55,7 @@ class FemStepping:
         from fem_rod.solvers.hooks import make_driver
 
         self.scene = scene
+        self._surroundings = surroundings_of(scene)
         self.static = end_conditions.is_static(scene)
         self.scheme = get_scheme(scene.numerics.scheme)
         self.external_loads = external_loads
@@ -402,6 +403,6 @@ class FemStepping:
                 hook_active, hook_torque = self.hooks.muscles(primal.s, primal.s, primal.t)
                 active, torque = muscle_loads(self.scene.actuation, self.scene.body, primal.s, primal.t)
                 muscles = (active + hook_active, torque + hook_torque)
-            return complete_sample(primal, self.scene, self.static, muscles)
+            return complete_sample(primal, self.scene, self.static, muscles, self._surroundings)
         finally:
             self.timers["sample"] += wallclock.perf_counter() - started
