@@ -11,7 +11,7 @@
 # The crawler of Van Stratum, Clark & Shoele is a planar Kirchhoff rod with
 # Kelvin–Voigt bending damping, driven by a travelling torque wave
 # $Q = Q_\mathrm{amp}\cos 2\pi n_w (s - ct)$ over regularised anisotropic
-# Coulomb friction (MODEL.md §3–§5). In dimensionless form ($L = m = c = 1$)
+# Coulomb friction (docs/theory/rod.md, docs/theory/environment.md#theory-friction, docs/theory/actuation.md#theory-torque-wave). In dimensionless form ($L = m = c = 1$)
 #
 # $$ \ddot{\mathbf r} = \mathbf N' + (1+\varepsilon)\,\mathbf f(\dot{\mathbf r}, \theta), \qquad
 #    M' + (1+\varepsilon)^{p_T}\,(\boldsymbol\tau \times \mathbf N)\cdot\mathbf k + (1+\varepsilon)^{p_Q} Q = 0,$$
@@ -21,10 +21,10 @@
 # Two discretisations solve it:
 #
 # * the **box method** (the paper's): six unknowns per node, cell-centred
-#   boxes, second order in $\Delta s$ (MODEL.md §7);
+#   boxes, second order in $\Delta s$ (docs/theory/box_method.md#theory-box);
 # * the **mixed finite-element method** (FEniCSx): the weak form of
 #   `forms/planar_rod.py` with P1 position, angle and moment and a DG0 force
-#   (MODEL.md §8), also second order in $h$ for these quantities.
+#   (docs/theory/fem.md#theory-fem), also second order in $h$ for these quantities.
 #
 # Both are stepped implicitly with backward Euler (first order, the paper's
 # choice) or BDF2 (second order): $\dot y_n \approx (a_0 y_n + a_1 y_{n-1} +

@@ -8,7 +8,7 @@
 
 # # Rods in three dimensions: the box method and the FEM side by side
 #
-# A scene with `dim = 3` runs the full rod of MODEL.md §2–§3: position, Euler
+# A scene with `dim = 3` runs the full rod of docs/theory/rod.md#theory-kinematics and #theory-balance-laws: position, Euler
 # parameters (a quaternion per node), force, moment and strain, with the torsion
 # gauge fixed by the polar rotary inertia J (`docs/box_method.md`,
 # `docs/fem_solver.md`). This demo runs the three 3D scenes of `demos/scenes/`
@@ -111,7 +111,7 @@ for solver in SOLVERS:
 # -
 
 # The FEM's momentum equation is in global components, so it keeps the linear
-# momentum to round-off; the box method writes it in the body frame (MODEL.md §3),
+# momentum to round-off; the box method writes it in the body frame (docs/theory/rod.md#theory-balance-laws),
 # so its P drifts with the discretisation error. With BDF2 and N, Δt refined
 # together the other drifts fall at about second order in both solvers.
 

@@ -1,12 +1,12 @@
 """The front door, ``make demo`` (``fem-rod demo``): one crawler, both solvers, numbers and pictures.
 
 What it does, for the paper's nominal crawler (``demos/scenes/nominal.toml``,
-MODEL.md §10) or any dynamic scene given:
+docs/theory/steady_states.md#theory-paper-studies) or any dynamic scene given:
 
-1. runs the scene with the **FEniCSx** mixed finite-element solver (MODEL.md §8:
+1. runs the scene with the **FEniCSx** mixed finite-element solver (docs/theory/fem.md#theory-fem:
    the UFL weak form of ``forms/planar_rod.py``, PETSc SNES Newton) and with the
-   paper's **box method** (§7), on the same nodes and time steps;
-2. prints the paper's observables (§9) of both runs, side by side, and their
+   paper's **box method** (docs/theory/box_method.md#theory-box), on the same nodes and time steps;
+2. prints the paper's observables (docs/theory/rod.md#theory-observables) of both runs, side by side, and their
    relative gap ``|fem - box| / |box|``: the cross-check of the two solvers;
 3. writes into ``OUT`` the FEM run's ParaView series (``vtk/body.pvd``), an
    animation (``body.gif``), the gait figure (``gait.png``), both runs' result
@@ -62,7 +62,7 @@ def run(scene_file: Path | str = NOMINAL, out: Path | None = None, periods: floa
     n = scene.numerics
     print(f"fem_rod demo: scene {scene.name!r} ({scene.description or scene_file})")
     print(f"  {scene.run.periods:g} periods from rest, N = {n.N} nodes, dt = {n.dt:g} = T/{scene.period / n.dt:.4g}, "
-          f"{n.scheme}; observables over the last {scene.run.measure_periods} periods (MODEL.md §9)")
+          f"{n.scheme}; observables over the last {scene.run.measure_periods} periods (docs/theory/rod.md#theory-observables)")
 
     # 1. Both solvers on the same scene. The animation of the FEM run renders in
     #    another process (and core) while the box method runs.
@@ -172,7 +172,7 @@ def readme_text(scene: Scene, runs: dict[str, Measurement], out: Path, pvd: Path
     return f"""fem_rod demo: scene {scene.name!r}, written by `fem-rod demo` ({time.strftime('%Y-%m-%d %H:%M')})
 
 {scene.run.periods:g} periods from rest with both solvers, N = {n.N} nodes, dt = {n.dt:g}, {n.scheme};
-observables over the last {scene.run.measure_periods} periods (MODEL.md §9).
+observables over the last {scene.run.measure_periods} periods (docs/theory/rod.md#theory-observables).
 Time unit L/c; period T = {scene.period:g}.
 
 {format_table(runs)}

@@ -5,7 +5,7 @@ and it reports the load factor reached and the end positions instead
 (``load_factor``, ``tip_position``, ``tail_position``, ``tip_displacement``); a
 dynamic run reports the final end positions too, with ``load_factor = None``.
 
-Values are dimensionless (MODEL.md §1: lengths in L, times in L/c). An SI scene
+Values are dimensionless (docs/theory/rod.md#theory-units: lengths in L, times in L/c). An SI scene
 adds an ``si`` object with the same run in metres, seconds, newtons and watts
 (``stride_m``, ``speed_m_per_s``, ``period_s``, ``efficiency``, ...).
 

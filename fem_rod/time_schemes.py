@@ -7,7 +7,7 @@ Each scheme approximates ``dy/dt`` at the new level ``n`` by
 with variable-step BDF2 coefficients (``ω = Δt_n / Δt_{n-1}``):
 ``a0 = (1 + 2ω)/(1 + ω)``, ``a1 = -(1 + ω)``, ``a2 = ω²/(1 + ω)``. BDF2 starts
 with one backward-Euler step. Both are L-stable, so they damp the odd–even box
-modes that a time-centred scheme keeps (MODEL.md §7).
+modes that a time-centred scheme keeps (docs/theory/box_method.md#theory-box-time).
 """
 from __future__ import annotations
 

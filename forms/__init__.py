@@ -1,4 +1,4 @@
-"""Pure UFL weak forms of the rod (MODEL.md §8), installed as ``fem_rod.forms``: no mesh, no PETSc imports.
+"""Pure UFL weak forms of the rod (docs/theory/fem.md#theory-fem), installed as ``fem_rod.forms``: no mesh, no PETSc imports.
 
 * :mod:`fem_rod.forms.planar_rod`, :mod:`fem_rod.forms.spatial_rod`: the residuals, each a sum of named terms;
 * :mod:`fem_rod.forms.laws`: the constitutive and forcing laws (UFL twins of :mod:`fem_rod.physics`);

@@ -1,4 +1,4 @@
-"""Typed coefficients of the rod residuals: the constants and fields a weak form reads (MODEL.md §1 units).
+"""Typed coefficients of the rod residuals: the constants and fields a weak form reads (units of docs/theory/rod.md#theory-units).
 
 Every attribute is a UFL object (a ``Constant``, a ``Function`` or an expression);
 the solver (:mod:`fem_rod.solvers.fem`) creates them and updates their values
@@ -26,7 +26,7 @@ class Scheme:
 
 @dataclass(frozen=True)
 class Material:
-    """Stiffnesses and Kelvin–Voigt damping (MODEL.md §3); ``natural_curvature`` Ω0 (scalar Ω0_b in
+    """Stiffnesses and Kelvin–Voigt damping (docs/theory/rod.md#theory-constitutive); ``natural_curvature`` Ω0 (scalar Ω0_b in
     the plane, the local 3-vector in 3D); ``moment_powers`` the (1+ε) powers (pT, pQ) of the moment
     balance: (3, 2) Tjavaras', (1, 0) Kirchhoff's."""
 
@@ -50,7 +50,7 @@ class Inertia:
 
 @dataclass(frozen=True)
 class Muscles:
-    """The actuation (MODEL.md §5, docs/actuation.md): the active moment ``active`` and the torque density
+    """The actuation (docs/theory/actuation.md#theory-actuation, docs/actuation.md): the active moment ``active`` and the torque density
     ``torque`` per unstretched length as fields of local components (the b component in the plane), set
     every step from the one numpy evaluation of the summed actuation (waves, tables, controllers, Python
     callables; zero without any)."""

@@ -4,11 +4,11 @@ Each function here writes one equation whose numba/numpy implementation lives in
 :mod:`fem_rod.physics` (box rows, sampled fields); ``tests/test_laws.py`` checks each
 pair pointwise.
 
-* :func:`coulomb_friction`: MODEL.md §4, :mod:`fem_rod.physics.friction` (the forward/backward
+* :func:`coulomb_friction`: docs/theory/environment.md#theory-friction, :mod:`fem_rod.physics.friction` (the forward/backward
   switch ``H(x) = (1 + tanh x̄)/2`` with ``x̄`` clamped to ±``SWITCH_CLAMP``, whose value and
   derivative stay finite for every argument);
 * :func:`in_plane_normal`: the 3D contact normal ``k × τ/|k × τ|``;
-* :func:`strain_law`, :func:`elastic_moment`: MODEL.md §3, :mod:`fem_rod.physics.material`;
+* :func:`strain_law`, :func:`elastic_moment`: docs/theory/rod.md#theory-constitutive, :mod:`fem_rod.physics.material`;
 
 Pure UFL: no mesh, no PETSc.
 """
@@ -27,7 +27,7 @@ def coulomb_friction(v_t, v_n, kappa2, kappa_forward, kappa_backward, eps_v):
 
 
 def in_plane_normal(tangent):
-    """k × τ / |k × τ| (MODEL.md §4): the ground-contact normal of a 3D centreline."""
+    """k × τ / |k × τ| (docs/theory/environment.md#theory-friction): the ground-contact normal of a 3D centreline."""
     horizontal = ufl.sqrt(tangent[0] ** 2 + tangent[1] ** 2)
     return ufl.as_vector((-tangent[1], tangent[0], 0.0)) / horizontal
 

@@ -1,4 +1,4 @@
-"""Mixed weak form of the planar visco-elastic Kirchhoff rod (MODEL.md §8), pure UFL.
+"""Mixed weak form of the planar visco-elastic Kirchhoff rod (docs/theory/fem.md#theory-fem), pure UFL.
 
 Fields on the material line ``s ∈ [0, 1]`` (global components, the standard
 Kirchhoff form): position ``r`` (2), tangent angle ``θ``, internal force ``N`` (2; the
@@ -81,7 +81,7 @@ def cross_z(a, b):
 
 @dataclass(frozen=True)
 class PlanarState:
-    """The unknowns and the kinematics the terms read (MODEL.md §2, planar)."""
+    """The unknowns and the kinematics the terms read (docs/theory/rod.md#theory-kinematics, planar)."""
 
     r: Any
     theta: Any
@@ -113,7 +113,7 @@ class PlanarState:
 # -- the terms (each: state, tests, coefficients, model, measures -> form, or 0 when absent) --------
 
 def inertia(x: PlanarState, v, c: RodCoefficients, model, m: Measures):
-    """∫ m a·δr: linear momentum (MODEL.md §3)."""
+    """∫ m a·δr: linear momentum (docs/theory/rod.md#theory-linear-momentum)."""
     return c.inertia.mass * ufl.dot(x.acceleration, v[POSITION]) * m.dx
 
 
@@ -135,7 +135,7 @@ def kirchhoff_constraint(x: PlanarState, v, c, model, m: Measures):
 
 
 def axial_law(x: PlanarState, v, c: RodCoefficients, model: PlanarRodModel, m: Measures):
-    """∫ (ε + α_a ε̇ - N·τ/EA) δε: the axial Kelvin–Voigt law (MODEL.md §3); none if inextensible."""
+    """∫ (ε + α_a ε̇ - N·τ/EA) δε: the axial Kelvin–Voigt law (docs/theory/rod.md#theory-axial); none if inextensible."""
     if not model.extensible:
         return 0
     return strain_law(x.strain, x.strain_rate, ufl.dot(x.force, x.tangent), c.material) * v[STRAIN] * m.dx
@@ -153,13 +153,13 @@ def moment_law(x: PlanarState, v, c: RodCoefficients, model: PlanarRodModel, m: 
 
 
 def moment_balance(x: PlanarState, v, c: RodCoefficients, model: PlanarRodModel, m: Measures):
-    """∫ M δθ' - e^pT (τ × N)·k δθ: the moment balance (Tjavaras' or Kirchhoff's powers, MODEL.md §3)."""
+    """∫ M δθ' - e^pT (τ × N)·k δθ: the moment balance (Tjavaras' or Kirchhoff's powers, docs/theory/rod.md#theory-moment-balance)."""
     p_tension = c.material.moment_powers[0]
     return (x.moment * v[ANGLE].dx(0) - x.stretch ** p_tension * cross_z(x.tangent, x.force) * v[ANGLE]) * m.dx
 
 
 def muscle_torque(x: PlanarState, v, c: RodCoefficients, model: PlanarRodModel, m: Measures):
-    """- ∫ e^pQ Q δθ: the muscles' torque density (MODEL.md §5)."""
+    """- ∫ e^pQ Q δθ: the muscles' torque density (docs/theory/actuation.md#theory-torque-wave)."""
     if c.muscles is None:
         return 0
     return -x.stretch ** c.material.moment_powers[1] * c.muscles.torque * v[ANGLE] * m.dx

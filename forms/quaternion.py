@@ -1,6 +1,6 @@
 """Quaternion algebra in UFL: rotations, their logarithm and exponential, and the geodesic cell rotation.
 
-Conventions of MODEL.md §2 (the paper's eq. 2): ``q = (q0, q1, q2, q3)``, the Hamilton product
+Conventions of docs/theory/rod.md#theory-euler-parameters (the paper's eq. 2): ``q = (q0, q1, q2, q3)``, the Hamilton product
 ``p ⊗ q`` with ``R(p ⊗ q) = R(p) R(q)``, ``R = Cᵀ`` mapping local components to global ones
 (its columns are ``τ, n, b``). The logarithm and exponential are written through
 ``tan x / x`` and ``atan x / x`` as functions of ``x²``, summed as the series of
@@ -76,7 +76,7 @@ def rotation_exp(phi):
 
 
 def rotation_matrix(q):
-    """R(q/|q|) = Cᵀ: local components to global ones; its columns are τ, n, b (MODEL.md §2)."""
+    """R(q/|q|) = Cᵀ: local components to global ones; its columns are τ, n, b (docs/theory/rod.md#theory-euler-parameters)."""
     q0, q1, q2, q3 = q[0], q[1], q[2], q[3]
     norm2 = ufl.dot(q, q)
     return ufl.as_matrix((

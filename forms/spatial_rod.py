@@ -1,4 +1,4 @@
-"""Mixed weak form of the 3D visco-elastic Kirchhoff rod (MODEL.md §2, §3, §4, §8), pure UFL.
+"""Mixed weak form of the 3D visco-elastic Kirchhoff rod (docs/theory/rod.md, docs/theory/environment.md, docs/theory/fem.md#theory-fem-3d), pure UFL.
 
 Fields on the material line ``s ∈ [0, 1]`` (global components unless said otherwise,
 the standard Kirchhoff form): position ``r`` (3), the Euler parameters ``q`` (4, a
@@ -35,7 +35,7 @@ Darboux vector ``Ω`` is constant on a cell and a planar state (all ``q`` rotati
 ``k`` by ``θ``) is exactly the planar form of ``forms/planar_rod.py``. The test functions
 of the rotation equation (a Petrov–Galerkin choice) are ``δψ``, the linear interpolant
 of the nodal virtual rotations ``2 vec(δq ⊗ q*)/|q|²`` (``= 2 E(q) δq`` for a unit
-quaternion, MODEL.md §8): they hold the rigid virtual rotations, so the semi-discrete
+quaternion, docs/theory/fem.md#theory-fem-virtual-rotations): they hold the rigid virtual rotations, so the semi-discrete
 form balances angular momentum exactly (Kirchhoff powers). The unit norm and the rotary
 term use the vertex rule ``dv``: the norm is imposed node by node and the spin lives at
 the nodes, ``ω = Σ_j c_j log(q* ⊗ q_{n-j})`` (local, the BDF rule on rotation vectors),
@@ -86,7 +86,7 @@ class History:
 
 @dataclass(frozen=True)
 class SpatialState:
-    """The unknowns and the kinematics the terms read (MODEL.md §2)."""
+    """The unknowns and the kinematics the terms read (docs/theory/rod.md#theory-kinematics)."""
 
     r: Any
     q: Any
@@ -141,7 +141,7 @@ class SpatialTests:
 # -- the terms (each: state, tests, coefficients, model, measures -> form, or 0 when absent) --------
 
 def inertia(x: SpatialState, v: SpatialTests, c: RodCoefficients, model, m: Measures):
-    """∫ m a·δr: linear momentum (MODEL.md §3)."""
+    """∫ m a·δr: linear momentum (docs/theory/rod.md#theory-linear-momentum)."""
     return c.inertia.mass * ufl.dot(x.acceleration, v.r) * m.dx
 
 
@@ -169,7 +169,7 @@ def kirchhoff_constraint(x: SpatialState, v: SpatialTests, c, model, m: Measures
 
 
 def axial_law(x: SpatialState, v: SpatialTests, c: RodCoefficients, model: SpatialRodModel, m: Measures):
-    """∫ (ε + α_a ε̇ - N·τ/EA) δε: the axial Kelvin–Voigt law (MODEL.md §3); none if inextensible."""
+    """∫ (ε + α_a ε̇ - N·τ/EA) δε: the axial Kelvin–Voigt law (docs/theory/rod.md#theory-axial); none if inextensible."""
     if not model.extensible:
         return 0
     return strain_law(x.strain, x.strain_rate, ufl.dot(x.force, x.tangent), c.material) * v.strain * m.dx
@@ -187,13 +187,13 @@ def moment_law(x: SpatialState, v: SpatialTests, c: RodCoefficients, model: Spat
 
 
 def moment_balance(x: SpatialState, v: SpatialTests, c: RodCoefficients, model: SpatialRodModel, m: Measures):
-    """∫ (R m)·δψ' - e^pT (τ × N)·δψ: the moment balance (Tjavaras' or Kirchhoff's powers, MODEL.md §3)."""
+    """∫ (R m)·δψ' - e^pT (τ × N)·δψ: the moment balance (Tjavaras' or Kirchhoff's powers, docs/theory/rod.md#theory-moment-balance)."""
     couple = x.stretch ** c.material.moment_powers[0] * ufl.cross(x.tangent, x.force)
     return (ufl.dot(ufl.dot(x.frame, x.moment), v.rotation_slope) - ufl.dot(couple, v.rotation)) * m.dx
 
 
 def muscle_torque(x: SpatialState, v: SpatialTests, c: RodCoefficients, model: SpatialRodModel, m: Measures):
-    """- ∫ e^pQ Q·δψ, Q = R Q_loc: the muscles' torque density (MODEL.md §5)."""
+    """- ∫ e^pQ Q·δψ, Q = R Q_loc: the muscles' torque density (docs/theory/actuation.md#theory-torque-wave)."""
     if c.muscles is None:
         return 0
     torque = ufl.dot(x.frame, c.muscles.torque)

@@ -15,7 +15,7 @@ and the world position is ``r = x_c + R(Θ) X``. Without inertia the rigid motio
 with ``f`` the ground force per length of the velocity ``w`` (split along the tangent
 ``(cos ψ_b, sin ψ_b)`` and the normal):
 
-* regularised Coulomb friction (MODEL.md §4, with ``κ2 = 1``, which scales out):
+* regularised Coulomb friction (docs/theory/environment.md#theory-friction, with ``κ2 = 1``, which scales out):
   ``f = -(κ1(w_t) w_t τ + w_n n)/sqrt(w_t² + w_n² + ε_v²)``, ``κ1 = κ_b + (κ_f - κ_b)(1 + tanh(w_t/ε_v))/2``;
 * resistive-force drag: ``f = -(C_t w_t τ + C_n w_n n)``.
 

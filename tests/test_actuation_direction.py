@@ -1,6 +1,6 @@
 """``actuation.direction``: a wave from tail to head (``s - t``, the default) or from head to tail (``s + t``).
 
-MODEL.md §5: a stride is positive when the body moves the way the torque wave
+docs/theory/rod.md#theory-sign-convention: a stride is positive when the body moves the way the torque wave
 travels. Relabelling the material points ``s → 1 - s`` turns a tail-to-head wave
 on a body into a head-to-tail wave on the same body pointing the other way
 (τ → -τ, n → -n, b = k kept, so the torque field ``Q b`` is unchanged), so the two

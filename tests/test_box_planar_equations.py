@@ -1,4 +1,4 @@
-"""The planar box equations (MODEL.md §3, §7) against the balance laws and their Jacobian.
+"""The planar box equations (docs/theory/rod.md#theory-balance-laws, docs/theory/box_method.md#theory-box-planar-rows) against the balance laws and their Jacobian.
 
 * The six box rows, evaluated on a smooth manufactured field, converge to the
   balance laws written independently with 3-vector cross products (linear

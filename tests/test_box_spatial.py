@@ -1,4 +1,4 @@
-"""The 3D box method (MODEL.md §3, §6, §7 with Euler parameters), with numbers.
+"""The 3D box method (docs/theory/rod.md#theory-balance-laws, docs/theory/rod.md#theory-boundary-conditions, docs/theory/box_method.md#theory-box-3d), with numbers.
 
 * Equations: the 13 box rows on a smooth manufactured field converge to the balance
   laws written independently with cross products and rotation matrices, at second
@@ -75,7 +75,7 @@ def angular_velocity_from_frames(s, t):
 
 
 def friction_global(V, C):
-    """MODEL.md §4 with the in-plane normal k × τ/|k × τ|, built in global components."""
+    """docs/theory/environment.md#theory-friction with the in-plane normal k × τ/|k × τ|, built in global components."""
     tau = C[:, 0]
     normal = np.cross([0.0, 0.0, 1.0], tau)
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
@@ -88,7 +88,7 @@ def friction_global(V, C):
 
 
 def continuous_rows(s, t, powers=(3, 2)):
-    """The balance laws of MODEL.md §3 (local components), in the box rows' order and signs."""
+    """The balance laws of docs/theory/rod.md#theory-balance-laws (local components), in the box rows' order and signs."""
     y, y_s, y_t = waves(VECTOR_COEFFS, s, t), waves(VECTOR_COEFFS, s, t, 1), waves(VECTOR_COEFFS, s, t, 0, 1)
     y_st = waves(VECTOR_COEFFS, s, t, 1, 1)
     T, V, Omega = y[:, 0:3], y[:, 3:6], y[:, 6:9]
@@ -365,7 +365,7 @@ def test_spin_about_an_in_plane_axis_tension_profile():
 
 @pytest.mark.parametrize("velocity,expected", [([1.0, 0.0, 0.5], 1.0), ([0.0, 1.0, 0.5], 0.5)])
 def test_sliding_with_a_vertical_velocity_stops_horizontally_only(velocity, expected):
-    """Friction acts on V·τ and V·(k×τ) only (MODEL.md §4): the planar stopping distance v0²/(2 μ g), v_z kept
+    """Friction acts on V·τ and V·(k×τ) only (docs/theory/environment.md#theory-friction): the planar stopping distance v0²/(2 μ g), v_z kept
     (with the plane's vertical support switched off)."""
     _, traj = run(3, body={"EI": 1.0}, ground={"kappa1": 0.5, "kappa2": 1.0, "eps_v": 1e-2, "support_damping": 0.0},
                   initial={"velocity": velocity}, numerics={"N": 11, "dt": 2e-3}, run={"periods": 2.5})

@@ -1,10 +1,10 @@
-"""End conditions, loads, static solves and natural curvature (MODEL.md §6, §12), with numbers.
+"""End conditions, loads, static solves and natural curvature (docs/theory/rod.md#theory-boundary-conditions, docs/theory/rod.md#theory-reference-solutions), with numbers.
 
 Every reference below is computed here, independently of the solvers, or quoted
 with its source:
 
 * clamped rod under an end moment ``M0``: a circular arc of radius ``EI/M0``, a full
-  circle at ``M0 = 2π EI/L`` (MODEL.md §12);
+  circle at ``M0 = 2π EI/L`` (docs/theory/rod.md#theory-reference-solutions);
 * planar cantilever with a dead tip load: the elastica ``EI θ'' = -P cos θ``, shot here
   with scipy, checked against the table of Mattiasson (1981), "Numerical results from
   large deflection beam and frame problems analysed by means of elliptic integrals",

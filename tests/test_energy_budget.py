@@ -1,4 +1,4 @@
-"""The energy budget with the axial Kelvin–Voigt loss (fem_rod.observables.energy, MODEL.md §12)."""
+"""The energy budget with the axial Kelvin–Voigt loss (fem_rod.observables.energy, docs/theory/rod.md#theory-energy-budget)."""
 from __future__ import annotations
 
 import numpy as np

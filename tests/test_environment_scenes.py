@@ -103,7 +103,7 @@ def test_describe_lists_the_environment(capsys):
     out = capsys.readouterr().out
     assert "slope 0.5 deg, uphill towards 180 deg" in out and "μ_n = κ2/g~ = 0.5" in out
     assert main(["describe", str(SCENES / "nominal.toml")]) == 0
-    assert "environment: the flat, uniform ground of MODEL.md §4" in capsys.readouterr().out
+    assert "environment: the flat, uniform ground of docs/theory/environment.md#theory-env-default" in capsys.readouterr().out
 
 
 def test_run_json_has_the_contact_observables_of_a_flight(tmp_path, capsys):

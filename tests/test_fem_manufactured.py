@@ -1,9 +1,9 @@
-"""Manufactured solutions of the FEM weak forms (MODEL.md §8, §12), planar and 3D.
+"""Manufactured solutions of the FEM weak forms (docs/theory/fem.md#theory-fem, docs/theory/rod.md#theory-reference-solutions), planar and 3D.
 
 A chosen smooth motion — position ``r(s, t)``, rotation field (the angle ``θ`` in the plane,
 a quaternion ``q`` in 3D), strain ``ε``, internal force ``N`` — is made exact by the
 distributed force and couple that balance it. The forcing comes from the strong form of
-MODEL.md §3 (Kirchhoff's balance with Tjavaras' powers, Kelvin–Voigt bending, torsion and
+docs/theory/rod.md#theory-balance-laws (Kirchhoff's balance with Tjavaras' powers, Kelvin–Voigt bending, torsion and
 axial damping, rotary inertia), derived here with sympy, independently of the UFL terms:
 
     f = m ∂²r/∂t² - ∂N/∂s,
@@ -63,7 +63,7 @@ def compiled(expression):
 
 
 def rotations(q):
-    """R(q) for unit quaternions (n, 4): (n, 3, 3), columns τ, n, b (MODEL.md §2)."""
+    """R(q) for unit quaternions (n, 4): (n, 3, 3), columns τ, n, b (docs/theory/rod.md#theory-euler-parameters)."""
     q0, q1, q2, q3 = q.T
     return np.stack([np.stack([q0 ** 2 + q1 ** 2 - q2 ** 2 - q3 ** 2, 2 * (q1 * q2 - q0 * q3), 2 * (q1 * q3 + q0 * q2)], -1),
                      np.stack([2 * (q1 * q2 + q0 * q3), q0 ** 2 - q1 ** 2 + q2 ** 2 - q3 ** 2, 2 * (q2 * q3 - q0 * q1)], -1),
@@ -72,7 +72,7 @@ def rotations(q):
 
 
 def G_times(q, v):
-    """G(q) v for quaternion arrays (n, 4): MODEL.md §2, shape (n, 3)."""
+    """G(q) v for quaternion arrays (n, 4): docs/theory/rod.md#theory-euler-parameters, shape (n, 3)."""
     q0, q1, q2, q3 = q.T
     v0, v1, v2, v3 = v.T
     return np.stack([-q1 * v0 + q0 * v1 + q3 * v2 - q2 * v3, -q2 * v0 - q3 * v1 + q0 * v2 + q1 * v3,
@@ -87,7 +87,7 @@ class Exact:
     """The manufactured motion of one dimension (module docstring), as numpy functions of (s, t).
 
     sympy gives the quaternion field and its partial derivatives, and the strain's; the rest
-    follows by the kinematics of MODEL.md §2: ``Ω = 2 G(q) q'``, ``ω = 2 G(q) q̇``, ``R' = R [Ω]×``,
+    follows by the kinematics of docs/theory/rod.md#theory-kinematics: ``Ω = 2 G(q) q'``, ``ω = 2 G(q) q̇``, ``R' = R [Ω]×``,
     ``Ṙ = R [ω]×`` (local vectors), with ``G(a) a = 0`` for the second derivatives.
     """
 

@@ -1,4 +1,4 @@
-"""The FEniCSx solver against the box method, and its element pairs (MODEL.md §8)."""
+"""The FEniCSx solver against the box method, and its element pairs (docs/theory/fem.md#theory-fem)."""
 from __future__ import annotations
 
 import numpy as np
@@ -64,7 +64,7 @@ def test_offered_element_pairs_have_only_rigid_null_modes(layout, inextensible):
 
 @compat
 def test_null_mode_check_catches_the_p2_dg0_bubble(monkeypatch):
-    """Negative control: P2 position with a DG0 force leaves one free bubble per cell (MODEL.md §8)."""
+    """Negative control: P2 position with a DG0 force leaves one free bubble per cell (docs/theory/fem.md#theory-fem-elements)."""
     from fem_rod.solvers.fem import planar
 
     monkeypatch.setitem(planar.LAYOUTS, "P2-DG0", (2, 0))

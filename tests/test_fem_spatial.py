@@ -1,4 +1,4 @@
-"""The 3D FEniCSx solver (MODEL.md §2–§4, §6, §8, §12), with numbers.
+"""The 3D FEniCSx solver (docs/theory/rod.md, docs/theory/environment.md, docs/theory/fem.md#theory-fem-3d), with numbers.
 
 * Planar scenes run with dim = 3 give the planar FEM's results to solver tolerance
   (the geodesic rotation of a cell is exactly the planar P1 angle).
@@ -379,7 +379,7 @@ ENERGY_SCENE = dict(body={"EI": 13.0, "alpha": 0.1, "moment_balance": "kirchhoff
 @pytest.mark.slow
 @pytest.mark.parametrize("scheme,order", [("backward_euler", 1.0), ("bdf2", 2.0)])
 def test_energy_balance_with_an_out_of_plane_torque_closes_at_scheme_order(scheme, order):
-    """Muscle work = ΔE + damping + friction (MODEL.md §12) on the ground, the body leaving the plane.
+    """Muscle work = ΔE + damping + friction (docs/theory/rod.md#theory-energy-budget) on the ground, the body leaving the plane.
 
     N = 51, Δt halved from 0.01: the residual's successive differences fall at the scheme's
     order (BDF2 measured 2.05, 2.03); what is left as Δt → 0 (0.47 % of the muscle work) is

@@ -1,4 +1,4 @@
-"""Regularised anisotropic Coulomb friction (MODEL.md §4): limits and slopes of the kernel
+"""Regularised anisotropic Coulomb friction (docs/theory/environment.md#theory-friction): limits and slopes of the kernel
 (its UFL twin is checked against it in tests/test_laws.py)."""
 from __future__ import annotations
 

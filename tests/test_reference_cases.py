@@ -1,4 +1,4 @@
-"""Both planar solvers on the reference cases of MODEL.md §12, with numbers.
+"""Both planar solvers on the reference cases of docs/theory/rod.md#theory-reference-solutions, with numbers.
 
 Every case runs with the box method and with the FEniCSx solver (skipped where
 DOLFINx is missing). Orders are fitted from successive differences

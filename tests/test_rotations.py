@@ -1,4 +1,4 @@
-"""Quaternion kinematics of MODEL.md §2 against independent constructions and finite differences.
+"""Quaternion kinematics of docs/theory/rod.md#theory-kinematics against independent constructions and finite differences.
 
 * C(β) is the rotation of Rodrigues' formula for the axis–angle of β (C = Rᵀ), and
   R(p ⊗ q) = R(p) R(q); G Gᵀ = |β|² I, G β = 0, β ⊗ (0, w) = Gᵀ w.

@@ -1,4 +1,4 @@
-"""The periodic steady state (MODEL.md §11): shooting on the period map against brute force."""
+"""The periodic steady state (docs/theory/steady_states.md#theory-limit-cycle): shooting on the period map against brute force."""
 from __future__ import annotations
 
 import json

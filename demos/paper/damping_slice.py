@@ -1,4 +1,4 @@
-"""The damping slice at κ1 = 0 (MODEL.md §10): stride, efficiency and shape ratio against α~.
+"""The damping slice at κ1 = 0 (docs/theory/steady_states.md#theory-paper-studies): stride, efficiency and shape ratio against α~.
 
 Both protocols (finite run of 20 periods from rest; periodic steady state), in one
 sweep file with a protocol axis. Writes out/paper/damping_slice.png and

@@ -1,4 +1,4 @@
-"""The 40 × 40 maps of stride and shape ratio over α~ ∈ [1e-2, 1e2] (log) × κ1 ∈ [0, 1] (MODEL.md §10).
+"""The 40 × 40 maps of stride and shape ratio over α~ ∈ [1e-2, 1e2] (log) × κ1 ∈ [0, 1] (docs/theory/steady_states.md#theory-paper-studies).
 
 Both protocols in one sweep file (map.nc, a protocol axis); the four regions of
 demos/paper/regions.py are marked. Writes out/paper/maps.png and maps_log_stride.png;

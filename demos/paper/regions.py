@@ -1,4 +1,4 @@
-"""The four regions of the (α~, κ1) plane and their gaits (MODEL.md §10; the paper's gait figure).
+"""The four regions of the (α~, κ1) plane and their gaits (docs/theory/steady_states.md#theory-paper-studies; the paper's gait figure).
 
 For each region point: trajectory, body shapes in the frame moving with v̄, the
 Ω_b(s, t) kymograph and the F_e·t_v̄(s, t) kymograph; one figure per protocol,

@@ -1,4 +1,4 @@
-"""Sensitivity of the stride to ±50 % in κ2 (μ_n), Q~ and EI~ around the four regions (MODEL.md §10).
+"""Sensitivity of the stride to ±50 % in κ2 (μ_n), Q~ and EI~ around the four regions (docs/theory/steady_states.md#theory-paper-studies).
 
 Both protocols; bars of the relative change of the signed stride, and on the steady panel the
 exact elasticities at each region's limit cycle (docs/sensitivities.md) as the linear prediction

@@ -6,7 +6,7 @@ EXIT_BAD_INPUT = 2           # nothing was run
 EXIT_SOLVER_FAILED = 3       # the run did not finish as asked; what was computed is kept
 EXIT_INTERRUPTED = 130       # Ctrl-C; rerunning the same command resumes where that is possible
 
-SET_HELP = ("override a scene value. A short name is a dimensionless group or numerics value of MODEL.md §1 "
+SET_HELP = ("override a scene value. A short name is a dimensionless group or numerics value of docs/theory/rod.md#theory-groups "
             "(alpha, EI, EA, GJ, Q, n_w, kappa1, kappa2, eps_v, N, dt, scheme, periods, protocol, dim) or of "
             "the environment (slope in degrees; C_t, C_n of a resistive-force medium, which giving them adds), in "
             "units of L, m, c and L/c whatever the file's units; a dotted key (body.EA, numerics.dt, ground.eps_v) is "

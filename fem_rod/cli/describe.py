@@ -29,7 +29,7 @@ def describe(args) -> int:
     print(f"scene {scene.name!r} ({scene.scales.units} file): {scene.description}")
     print(f"  dim {scene.dim}, ground {'yes' if scene.ground else 'no'}, "
           f"actuation {describe_actuation(scene.actuation)}, ends {scene.ends.tail.kind}/{scene.ends.head.kind}")
-    print("  dimensionless groups (MODEL.md §1; --set NAME=VALUE with these short names is always in these units):")
+    print("  dimensionless groups (docs/theory/rod.md#theory-groups; --set NAME=VALUE with these short names is always in these units):")
     for name, value in dimensionless_groups(scene).items():
         print(f"    {name:16s} {value:.6g}")
     print("  SI values" + (" (unit scales L = m = c = 1)" if not si else " (--set with the dotted key of the file, "
@@ -68,7 +68,7 @@ def environment_summary(scene) -> list[str]:
     """Lines for ``fem-rod describe``: what the ``[environment]`` adds (docs/environment.md), in scene units."""
     env = scene.environment
     if env is None:
-        return ["environment: the flat, uniform ground of MODEL.md §4" if scene.ground is not None
+        return ["environment: the flat, uniform ground of docs/theory/environment.md#theory-env-default" if scene.ground is not None
                 else "environment: none (no ground, no medium)"]
     lines = ["environment (docs/environment.md):"]
     gravity = law.gravity_value(scene)

@@ -1,4 +1,4 @@
-"""Observables of MODEL.md §9 and the energy budget of §12."""
+"""Observables of docs/theory/rod.md#theory-observables and the energy budget of docs/theory/rod.md#theory-energy-budget."""
 from fem_rod.observables.energy import EnergyBudget, energy_budget
 from fem_rod.observables.gait import GaitMetrics, Kymographs, kymographs, measure_gait
 

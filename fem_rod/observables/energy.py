@@ -1,4 +1,4 @@
-"""Energy budget of a recorded run (MODEL.md §12, "Energy").
+"""Energy budget of a recorded run (docs/theory/rod.md#theory-energy-budget, "Energy").
 
 With ``E = K + U``, ``K = ½ ∫ (m |V|² + J ω_τ² + I |ω - ω_τ τ|²) ds`` (``J`` the polar
 rotary inertia of 3D scenes, ``ω_τ`` the spin about the tangent, ``I`` the rotary inertia
@@ -10,7 +10,7 @@ of bending, ``body.bending_inertia``), ``U = ½ ∫ (EI |Ω_bend - Ω0|² + GJ �
     P_gravity = ∫ m g·V ds (g: loads.gravity and the environment's, docs/environment.md),  P_ends = [T·V + M·ω]_{s=0}^{s=L},
 
 with ``p`` the actuation's power density (``ω·Q`` or ``M_act ∂Ω_b/∂t``) and ``P_ends``
-the power of the end loads and supports (MODEL.md §6: the load on the head is
+the power of the end loads and supports (docs/theory/rod.md#theory-end-loads: the load on the head is
 ``T(L)``, on the tail ``-T(0)``; a held end at rest does no work), taken from the
 sampled end values, so it carries the solver's error there (the FEM's DG0 force is
 the end cell's value, first order; the box's nodal force is exact). The residual

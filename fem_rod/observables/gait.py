@@ -1,4 +1,4 @@
-"""The paper's locomotion observables (MODEL.md §9), from a recorded trajectory.
+"""The paper's locomotion observables (docs/theory/rod.md#theory-observables), from a recorded trajectory.
 
 Definitions (``T`` the forcing period, the window the last ``K`` whole periods):
 
@@ -6,7 +6,7 @@ Definitions (``T`` the forcing period, the window the last ``K`` whole periods):
 * per period (every whole period of the run, transient included), displacement
   ``Δr_c`` and the body axis ``ê`` (mean of ``r_head - r_tail``); **signed stride**
   ``λ = w sign(Δr_c·ê) |Δr_c|``: positive when the body moves the way the torque
-  wave travels (MODEL.md §5), with ``w = +1`` for a wave from tail to head and
+  wave travels (docs/theory/rod.md#theory-sign-convention), with ``w = +1`` for a wave from tail to head and
   ``w = -1`` for one from head to tail (``wave_direction``, the scene's
   :func:`fem_rod.physics.actuation.travel_sign`);
 * ``v̄ = (r_c(t_end) - r_c(t_end - K T)) / (K T)``, ``t_v̄ = v̄/|v̄|``;
@@ -116,7 +116,7 @@ def bending_curvature(traj: Trajectory) -> np.ndarray:
 
 def measure_gait(traj: Trajectory, period: float, measure_periods: int, steady_tol: float = 1e-3,
                  max_multiple: int = 4, wave_direction: int = 1, gravity: Optional[float] = None) -> GaitMetrics:
-    """All observables of MODEL.md §9 over the last ``measure_periods`` periods.
+    """All observables of docs/theory/rod.md#theory-observables over the last ``measure_periods`` periods.
 
     ``wave_direction``: +1 when the torque wave travels tail to head, -1 head to tail
     (``travel_sign(scene.actuation)``); strides and the curvature-wave direction are
@@ -273,7 +273,7 @@ def _lateral_excursions(win: Trajectory, drift_velocity: np.ndarray, lateral: np
 def _travelling_wave(traj, a, b, period, mean_velocity, direction, lateral, notes):
     """(amplitude/wavelength, curvature-wave direction) from the first temporal harmonic.
 
-    Positions are taken in the frame moving with the mean velocity ``v̄`` (MODEL.md §9).
+    Positions are taken in the frame moving with the mean velocity ``v̄`` (docs/theory/rod.md#theory-shape-ratio).
     """
     win = traj.window(a, b)
     if win.t.size < 8:

@@ -7,7 +7,7 @@ writes the report (:mod:`fem_rod.paper.report`). The studies
 * the paper's studies (:mod:`fem_rod.paper.studies`): ``slice``, ``maps``, ``regions``,
   ``sensitivity``;
 * the cross-checks of the two solvers, ``solvers``;
-* the hypotheses for the failed claims (MODEL.md §10): ``protocol`` (a), ``actuation``
+* the hypotheses for the failed claims (docs/theory/steady_states.md#theory-paper-studies): ``protocol`` (a), ``actuation``
   (b), ``direction`` (c), ``scheme`` (d), ``friction`` (e), ``amplitude`` (f), and
   ``sensitivity_kappa0`` (the claim Q1 on the κ1 = 0 line).
 

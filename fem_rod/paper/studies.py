@@ -1,4 +1,4 @@
-"""The studies of Van Stratum, Clark & Shoele (MODEL.md §10): specs, regions and figures.
+"""The studies of Van Stratum, Clark & Shoele (docs/theory/steady_states.md#theory-paper-studies): specs, regions and figures.
 
 * the damping slice at κ1 = 0 (stride, efficiency, shape ratio against α~);
 * the 40 × 40 maps of stride and shape ratio over α~ ∈ [1e-2, 1e2] (log) × κ1 ∈ [0, 1];
@@ -7,7 +7,7 @@
 * the sensitivity of the stride to ±50 % in κ2 (μ_n), Q~ and EI~ in each region.
 
 Every sweep study (slice, maps, sensitivity) is one sweep (:mod:`fem_rod.studies.sweep`)
-with the measurement protocol as its first axis (MODEL.md §11): ``finite`` (20
+with the measurement protocol as its first axis (docs/theory/steady_states.md#theory-steady-states): ``finite`` (20
 periods from rest) and ``steady`` (the limit cycle; the steady points follow it by
 continuation along α~ where α~ is an axis). So each runs in parallel, resumes after
 an interruption and stores labelled arrays in one file. The scripts in
@@ -35,7 +35,7 @@ GAIT_OBSERVABLES = ["stride", "efficiency", "shape_ratio", "max_curvature", "cur
 
 @dataclass(frozen=True)
 class Region:
-    """A representative point of one quadrant of the (α~, κ1) plane (MODEL.md §10)."""
+    """A representative point of one quadrant of the (α~, κ1) plane (docs/theory/steady_states.md#theory-paper-studies)."""
 
     label: str
     alpha: float

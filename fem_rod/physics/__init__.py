@@ -1,1 +1,1 @@
-"""Constitutive and forcing laws shared by the solvers (MODEL.md §3–§5)."""
+"""Constitutive and forcing laws shared by the solvers (docs/theory/rod.md#theory-constitutive, docs/theory/environment.md, docs/theory/actuation.md)."""

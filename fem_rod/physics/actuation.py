@@ -1,4 +1,4 @@
-"""Muscle action (MODEL.md §5, the paper's eq. 10; docs/actuation.md) and what it drives.
+"""Muscle action (docs/theory/actuation.md#theory-torque-wave, the paper's eq. 10; docs/actuation.md) and what it drives.
 
 Every actuation is a list of components (:func:`as_components`: the single wave of an
 ``[actuation]`` table is one component, two with ``out_of_plane``), summed by
@@ -13,18 +13,18 @@ What ``a`` drives is the component's ``mode``, about its local axis ``b`` (in th
 ``n`` (out of it, 3D):
 
 * ``torque``: a torque density ``Q = a`` per unstretched length in the moment balance;
-* ``active_moment``: a muscle moment ``M_act = a`` in the moment law (MODEL.md §3);
+* ``active_moment``: a muscle moment ``M_act = a`` in the moment law (docs/theory/rod.md#theory-bending);
 * ``curvature``: a preferred curvature, ``M_act = EI a``;
 * ``damped_curvature``: ``M_act = EI (a + α ∂a/∂t)``.
 
 :func:`muscle_loads` gives ``(M_act, Q)`` at any material points: the box rows (torque at the
 cell midpoints, moment at the nodes), the FEM's fields (:func:`fem_rod.forms.laws.muscle_couple`)
 and every solver's sampled fields. The actuation's power density is :func:`muscle_power`,
-``ω·Q + M_act·∂Ω/∂t`` (MODEL.md §9).
+``ω·Q + M_act·∂Ω/∂t`` (docs/theory/rod.md#theory-efficiency).
 
 :func:`travel_sign` is +1 for a wave towards the head, -1 towards the tail: the
 observables multiply their tail-to-head sign by it, so that a stride is positive
-when the body moves the way the wave travels (MODEL.md §5).
+when the body moves the way the wave travels (docs/theory/rod.md#theory-sign-convention).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""End conditions and load factors (MODEL.md §6), in global components, for every solver.
+"""End conditions and load factors (docs/theory/rod.md#theory-boundary-conditions), in global components, for every solver.
 
 An end is *held* (``pinned``, ``clamped``, ``prescribed``) or *loaded* (``free``, with an
 optional force and moment; a pinned end may carry a moment). Conventions shared by

@@ -1,4 +1,4 @@
-"""Anisotropic regularised Coulomb friction of the ground (MODEL.md §4, the paper's eqs. 8–9).
+"""Anisotropic regularised Coulomb friction of the ground (docs/theory/environment.md#theory-friction, the paper's eqs. 8–9).
 
 The one equation. Force per unit stretched length in the local frame (dimensionless,
 ``m g μ_n = κ2``)::
@@ -44,6 +44,6 @@ def friction_and_slopes(v_t, v_n, kappa2, ratio_forward, ratio_backward, eps_v):
 
 
 def in_plane_normal(tangent: np.ndarray) -> np.ndarray:
-    """k × τ / |k × τ| (the ground-contact normal of MODEL.md §4), per node: tangents (N, 3) → (N, 3)."""
+    """k × τ / |k × τ| (the ground-contact normal of docs/theory/environment.md#theory-friction), per node: tangents (N, 3) → (N, 3)."""
     normal = np.cross([0.0, 0.0, 1.0], tangent)
     return normal / np.linalg.norm(normal, axis=1, keepdims=True)

@@ -1,4 +1,4 @@
-"""The initial state every solver starts from (MODEL.md §11): straight or in its natural shape.
+"""The initial state every solver starts from (docs/theory/rod.md#theory-initial-state): straight or in its natural shape.
 
 The tail is at the origin and the tail frame is the planar frame of ``heading``
 (``τ = (cos h, sin h, 0)``, ``b = k``). A straight body lies along ``heading``.
@@ -10,7 +10,7 @@ centreline ``∂r/∂s = τ`` integrates in closed form to a helix (an arc when
 
 The velocity is a rigid translation, plus a rigid spin about the centre (about z
 unless ``spin_axis`` says otherwise), plus, for a straight body, an optional
-free–free mode profile (MODEL.md §12) along the in-plane normal or
+free–free mode profile (docs/theory/rod.md#theory-reference-solutions) along the in-plane normal or
 ``mode_direction``, all in global components. In 3D the angular velocity about
 the body axis is also a state (the rotary inertia of the torsion gauge): the
 spin's axial part plus an optional free–free torsion mode ``cos(kπ s)``.
@@ -55,7 +55,7 @@ def _axis_and_rate(scene: Scene) -> tuple[np.ndarray, float]:
 
 
 def initial_quaternions(scene: Scene, s: np.ndarray) -> np.ndarray:
-    """Euler parameters β (n, 4) of the initial frames: β_tail ⊗ exp(s Ω0) (MODEL.md §2)."""
+    """Euler parameters β (n, 4) of the initial frames: β_tail ⊗ exp(s Ω0) (docs/theory/rod.md#theory-euler-parameters)."""
     s = np.asarray(s, dtype=float)
     half = 0.5 * np.deg2rad(scene.initial.heading)
     tail = np.array([np.cos(half), 0.0, 0.0, np.sin(half)])

@@ -1,4 +1,4 @@
-"""The rod's Kelvin–Voigt material laws (MODEL.md §3): axial strain from tension, moment from curvature.
+"""The rod's Kelvin–Voigt material laws (docs/theory/rod.md#theory-constitutive): axial strain from tension, moment from curvature.
 
 The one pair of equations (dimensionless, local components)::
 

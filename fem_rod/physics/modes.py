@@ -1,4 +1,4 @@
-"""Free–free Euler–Bernoulli bending modes (MODEL.md §12).
+"""Free–free Euler–Bernoulli bending modes (docs/theory/rod.md#theory-reference-solutions).
 
 ``ω_k = (β_k L)² sqrt(EI/(m L⁴))`` with ``β_k L`` the roots of
 ``cos βL cosh βL = 1``; mode shapes

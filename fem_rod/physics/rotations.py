@@ -1,6 +1,6 @@
-"""Euler parameters (unit quaternions) and the rotation kinematics of MODEL.md §2.
+"""Euler parameters (unit quaternions) and the rotation kinematics of docs/theory/rod.md#theory-kinematics.
 
-Conventions (MODEL.md §2; the paper's eq. 2): ``β = (β0, β1, β2, β3)``,
+Conventions (docs/theory/rod.md#theory-euler-parameters; the paper's eq. 2): ``β = (β0, β1, β2, β3)``,
 ``[τ; n; b] = C(β) [i; j; k]``, and ``R = Cᵀ`` maps local components to global
 ones (``τ = R e1``). With the Hamilton product ``p ⊗ q`` one has
 ``R(p ⊗ q) = R(p) R(q)`` and
@@ -92,7 +92,7 @@ def R_matrix(beta):
 
 @numba.njit(cache=True)
 def G_matrix(beta):
-    """G(β) of MODEL.md §2, shape (3, 4)."""
+    """G(β) of docs/theory/rod.md#theory-euler-parameters, shape (3, 4)."""
     b0, b1, b2, b3 = beta[0], beta[1], beta[2], beta[3]
     G = np.empty((3, 4), beta.dtype)
     G[0, 0], G[0, 1], G[0, 2], G[0, 3] = -b1, b0, b3, -b2
@@ -212,7 +212,7 @@ def relative_rotation_vector_into(beta, beta_other, out):
 
 
 def quat_about_z(angle: float) -> np.ndarray:
-    """β of a rotation by ``angle`` about k: the planar frame of MODEL.md §2, τ = (cos, sin, 0)."""
+    """β of a rotation by ``angle`` about k: the planar frame of docs/theory/rod.md#theory-planar-motion, τ = (cos, sin, 0)."""
     return np.array([np.cos(0.5 * angle), 0.0, 0.0, np.sin(0.5 * angle)])
 
 

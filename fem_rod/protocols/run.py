@@ -1,4 +1,4 @@
-"""One run of a scene under its measurement protocol (MODEL.md §11), measured and summarised.
+"""One run of a scene under its measurement protocol (docs/theory/steady_states.md#theory-steady-states), measured and summarised.
 
 * ``finite``: from rest for ``run.periods`` periods, observables over the last
   ``run.measure_periods`` (a transient may still be under way: ``steady`` says);

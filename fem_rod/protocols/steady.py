@@ -1,4 +1,4 @@
-"""The periodic steady state (MODEL.md §11): the limit cycle itself, by shooting on the period map.
+"""The periodic steady state (docs/theory/steady_states.md#theory-limit-cycle): the limit cycle itself, by shooting on the period map.
 
 After a finite run from rest the crawler can still be far from its limit cycle:
 at κ1 = 0 nothing resists a rigid drift along the body, and that mode relaxes

@@ -1,8 +1,8 @@
 """The ``[environment]`` table of a scene: slopes, contact, terrain, friction maps, a medium.
 
 The equations are docs/environment.md; the laws are :mod:`fem_rod.physics.environment`.
-Absent (``Scene.environment is None``): the flat, uniform plane of MODEL.md §4. Units are
-those of the scene (dimensionless, MODEL.md §1): lengths in ``L``, speeds in ``c``,
+Absent (``Scene.environment is None``): the flat, uniform plane of docs/theory/environment.md#theory-env-default. Units are
+those of the scene (dimensionless, docs/theory/rod.md#theory-units): lengths in ``L``, speeds in ``c``,
 forces per length in ``m c²/L``.
 
 Sub-tables (each optional):

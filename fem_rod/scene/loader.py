@@ -11,7 +11,7 @@ user wrote, in its unit, and the allowed range in that unit.
 
 The ``--set`` rule, one name for one quantity in one unit: a short name
 (:data:`GROUP_ALIASES`: ``alpha``, ``dt``, ``eps_v``, ...) is always a
-dimensionless group or numerics value of MODEL.md §1 (units of L, m, c, time
+dimensionless group or numerics value of docs/theory/rod.md#theory-groups (units of L, m, c, time
 L/c), whatever the file's units; a dotted key (``numerics.dt``, ``ground.eps_v``)
 is the file's own key in the file's units (seconds, m/s in an SI file). The
 value ``none`` removes a key (``--set ground.kappa1=none``: the field takes its
@@ -31,7 +31,7 @@ from fem_rod.scene.model import Scene
 from fem_rod.scene.schema_errors import bounds, explain, model_at, unknown_key
 from fem_rod.scene.units import MISSING, SIFile, SIKeys, scene_path, si_keys, unknown_keys
 
-# ``--set`` names of the dimensionless groups (MODEL.md §1) and numerics.
+# ``--set`` names of the dimensionless groups (docs/theory/rod.md#theory-groups) and numerics.
 GROUP_ALIASES: dict[str, tuple[str, ...]] = {
     "alpha": ("body", "alpha"),
     "EI": ("body", "EI"),

@@ -1,13 +1,13 @@
 """The scene: one typed description of a rod, its ground, actuation and run.
 
 Every solver reads this object. It is held in the dimensionless units of
-MODEL.md §1 (body length ``L = 1``, mass per unstretched length ``m = 1``,
+docs/theory/rod.md#theory-units (body length ``L = 1``, mass per unstretched length ``m = 1``,
 torque-wave speed ``c = 1``, so time is in units of ``L/c`` and the forcing
 period is ``T = 1/n_w``). A scene written in SI units is converted into this
 form on loading (:mod:`fem_rod.scene.units`); the physical scales it came from
 are kept in :attr:`Scene.scales` so that results can be reported in both.
 
-Field names follow MODEL.md: ``EI`` is ``EI~ = EI/(m L^2 c^2)``, ``alpha`` is
+Field names follow docs/theory/rod.md#theory-groups: ``EI`` is ``EI~ = EI/(m L^2 c^2)``, ``alpha`` is
 ``α~ = α c/L``, ``kappa1 = μ_τ/μ_n``, ``kappa2 = g L μ_n / c^2``.
 """
 from __future__ import annotations
@@ -32,7 +32,7 @@ class StrictModel(BaseModel):
 
 
 class Body(StrictModel):
-    """Material of the rod (MODEL.md §3): stiffnesses and Kelvin–Voigt damping."""
+    """Material of the rod (docs/theory/rod.md#theory-constitutive): stiffnesses and Kelvin–Voigt damping."""
 
     EI: float = Field(13.0, gt=0, le=1e9, description="bending stiffness EI~ = EI/(m L² c²)",
                       json_schema_extra={"unit": "N m^2"})
@@ -47,7 +47,7 @@ class Body(StrictModel):
                                json_schema_extra={"unit": "s"})
     moment_balance: Literal["tjavaras", "kirchhoff"] = Field(
         "tjavaras", description="(1+ε) powers of the moment balance: Tjavaras' (1+ε)³ τ×T + (1+ε)² Q, "
-                                "or the standard Kirchhoff (1+ε) τ×T + Q (MODEL.md §3)")
+                                "or the standard Kirchhoff (1+ε) τ×T + Q (docs/theory/rod.md#theory-moment-balance)")
     radius: float = Field(0.02, gt=0, le=1.0, description="cross-section radius in body lengths (drawing only)",
                           json_schema_extra={"unit": "m"})
     natural_curvature: Optional[list[float]] = Field(
@@ -82,7 +82,7 @@ class Body(StrictModel):
 
     @property
     def moment_powers(self) -> tuple[int, int]:
-        """(pT, pQ): the (1+ε) powers of τ × T and Q in the moment balance (MODEL.md §3)."""
+        """(pT, pQ): the (1+ε) powers of τ × T and Q in the moment balance (docs/theory/rod.md#theory-moment-balance)."""
         return MOMENT_POWERS[self.moment_balance]
 
     @property
@@ -92,7 +92,7 @@ class Body(StrictModel):
 
 
 class Ground(StrictModel):
-    """Anisotropic regularised Coulomb friction on the plane z = 0 (MODEL.md §4)."""
+    """Anisotropic regularised Coulomb friction on the plane z = 0 (docs/theory/environment.md#theory-friction)."""
 
     kappa2: float = Field(7.8, ge=0, le=1e6, description="normal friction κ2 = g L μ_n / c²",
                           json_schema_extra={"si_key": "mu_n", "unit": "friction"})
@@ -105,7 +105,7 @@ class Ground(StrictModel):
     eps_v: float = Field(1e-3, gt=0, le=10.0, description="friction regularisation speed ε_v, in units of c",
                          json_schema_extra={"unit": "m/s"})
     support_damping: float = Field(
-        1000.0, ge=0, le=1e8, description="3D: the plane carries the body (MODEL.md §4, no lift-off) through a "
+        1000.0, ge=0, le=1e8, description="3D: the plane carries the body (docs/theory/environment.md#theory-normal-load, no lift-off) through a "
                                          "vertical force -c V_z per length, in m c/L units; 0 lets it leave",
         json_schema_extra={"unit": "N s/m^2"})
 
@@ -241,7 +241,7 @@ SINGLE_WAVE_FIELDS = ("mode", "amplitude", "phase", "envelope", "ramp_periods", 
 
 
 class Actuation(StrictModel):
-    """Travelling wave of muscle action, ``A(s) cos[2π n_w (s ∓ t) + phase]`` (MODEL.md §5).
+    """Travelling wave of muscle action, ``A(s) cos[2π n_w (s ∓ t) + phase]`` (docs/theory/actuation.md#theory-torque-wave).
 
     ``direction`` says which way the wave travels along the body: ``tail_to_head``
     (``s - t``, the paper's formula; the default) or ``head_to_tail`` (``s + t``).
@@ -332,7 +332,7 @@ class Actuation(StrictModel):
 
 
 class InitialState(StrictModel):
-    """Straight start (MODEL.md §11), at rest or with a rigid or modal velocity."""
+    """Straight start (docs/theory/rod.md#theory-initial-state), at rest or with a rigid or modal velocity."""
 
     shape: Literal["straight", "natural"] = Field(
         "straight", description="start straight, or in the stress-free shape of body.natural_curvature")
@@ -399,7 +399,7 @@ def _vector3(value: Optional[list[float]], name: str) -> None:
 
 
 class EndCondition(StrictModel):
-    """What holds one end of the rod (MODEL.md §6).
+    """What holds one end of the rod (docs/theory/rod.md#theory-boundary-conditions).
 
     * ``free``: ``T = 0``, ``M = 0``, or the given end ``force``/``moment``;
     * ``pinned``: the end point is held at ``position`` (default: where it starts), ``M = 0`` (or ``moment``);
@@ -449,7 +449,7 @@ class EndCondition(StrictModel):
 
 
 class Ends(StrictModel):
-    """End conditions at the tail (s = 0) and head (s = L), MODEL.md §6; a plain string is the kind."""
+    """End conditions at the tail (s = 0) and head (s = L), docs/theory/rod.md#theory-boundary-conditions; a plain string is the kind."""
 
     tail: EndCondition = Field(default_factory=EndCondition)
     head: EndCondition = Field(default_factory=EndCondition)
@@ -503,14 +503,14 @@ class Numerics(StrictModel):
     dt_max: Optional[float] = Field(None, gt=0, le=10.0, description="adaptive: largest step (default 4 dt)",
                                     json_schema_extra={"unit": "s"})
     fem_elements: Literal["P1-DG0", "P2-DG1"] = Field(
-        "P1-DG0", description="FEM element family: degree of position, angle and moment - force (MODEL.md §8)")
+        "P1-DG0", description="FEM element family: degree of position, angle and moment - force (docs/theory/fem.md#theory-fem-elements)")
     linear_solver: Literal["petsc", "mumps"] = Field(
         "petsc", description="FEM LU: PETSc's own LU (natural ordering, zero-pivot fix; falls back to "
                              "MUMPS if it fails) or MUMPS")
 
 
 class Run(StrictModel):
-    """How long to run and how to measure (MODEL.md §9, §11)."""
+    """How long to run and how to measure (docs/theory/rod.md#theory-observables, docs/theory/steady_states.md#theory-steady-states)."""
 
     periods: float = Field(20.0, gt=0, le=1e5, description="duration in forcing periods (time units if no actuation)")
     measure_periods: int = Field(4, ge=1, le=10000, description="periods at the end over which observables are measured")
@@ -547,7 +547,7 @@ class Scene(StrictModel):
     dim: Literal[2, 3] = 2
     body: Body = Field(default_factory=Body)
     ground: Optional[Ground] = None
-    environment: Optional[Environment] = None      # absent: the flat, uniform plane of MODEL.md §4
+    environment: Optional[Environment] = None      # absent: the flat, uniform plane of docs/theory/environment.md#theory-env-default
     actuation: Optional[Actuation] = None
     initial: InitialState = Field(default_factory=InitialState)
     ends: Ends = Field(default_factory=Ends)

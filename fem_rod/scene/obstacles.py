@@ -1,6 +1,6 @@
 """Rigid obstacles of a scene: pegs, peg lattices and walls, and their contact law (docs/obstacles.md).
 
-The ``[environment.obstacles]`` table (dimensionless units of MODEL.md §1: lengths in L,
+The ``[environment.obstacles]`` table (dimensionless units of docs/theory/rod.md#theory-units: lengths in L,
 stiffness in m c²/L², damping in m c/L, speeds in c)::
 
     [environment.obstacles]

@@ -1,7 +1,7 @@
 """Solver registry: every solver implements :class:`fem_rod.solvers.base.RodSolver`.
 
-``box`` is the paper's box method (MODEL.md §7); ``fem`` the FEniCSx mixed
-finite-element solver (MODEL.md §8), imported only when asked for because
+``box`` is the paper's box method (docs/theory/box_method.md#theory-box); ``fem`` the FEniCSx mixed
+finite-element solver (docs/theory/fem.md#theory-fem), imported only when asked for because
 DOLFINx is heavy.
 """
 from __future__ import annotations

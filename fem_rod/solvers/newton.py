@@ -1,6 +1,6 @@
 """Newton's method with backtracking line search on a banded system, compiled.
 
-Solves ``R(y) = 0`` for the block-banded box equations of MODEL.md §7. The
+Solves ``R(y) = 0`` for the block-banded box equations of docs/theory/box_method.md#theory-box. The
 linear solves call LAPACK's banded LU ``dgbsv`` (through scipy's
 ``cython_lapack``, so numba can call it without the Python wrapper); no dense
 matrix is ever formed. The whole iteration runs in numba because at these sizes

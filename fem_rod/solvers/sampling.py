@@ -1,4 +1,4 @@
-"""Sampled fields: what every solver records, from the primal fields it returns (MODEL.md §2–§5, §9).
+"""Sampled fields: what every solver records, from the primal fields it returns (docs/theory/rod.md, docs/theory/environment.md, docs/theory/actuation.md).
 
 A solver's :meth:`~fem_rod.solvers.base.RodSolver.sample` builds a :class:`PrimalFields`
 (position, material frames, velocity, internal force and moment, curvature, its rate,

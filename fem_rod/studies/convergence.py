@@ -1,4 +1,4 @@
-"""Mesh- and step-refinement studies: error against run time (MODEL.md §8 "convergence study").
+"""Mesh- and step-refinement studies: error against run time (docs/theory/steady_states.md#theory-convergence "convergence study").
 
 For each solver and time scheme, three refinement sequences of one scene:
 

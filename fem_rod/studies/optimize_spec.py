@@ -65,7 +65,7 @@ GRADIENT_METHODS = ("l-bfgs-b",)
 
 def gait_observables() -> tuple[str, ...]:
     """The real-valued gait observables of ``fem-rod run --json``: every ``float`` (or optional ``float``)
-    field of :class:`fem_rod.observables.gait.GaitMetrics` (MODEL.md §9), which ``report.summary`` copies
+    field of :class:`fem_rod.observables.gait.GaitMetrics` (docs/theory/rod.md#theory-observables), which ``report.summary`` copies
     into the JSON by name. Derived, not listed, so an observable added there is an objective at once."""
     hints = typing.get_type_hints(GaitMetrics)
     return tuple(name for name, hint in hints.items() if name != "period" and hint in (float, Optional[float]))

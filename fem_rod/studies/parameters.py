@@ -3,7 +3,7 @@ differentiates (docs/sensitivities.md, docs/optimisation.md).
 
 A parameter is named as ``--set`` names a value (:mod:`fem_rod.scene.loader`):
 
-* a short name, a dimensionless group of MODEL.md §1: ``alpha``, ``EI``, ``EA``, ``GJ``, ``Q``,
+* a short name, a dimensionless group of docs/theory/rod.md#theory-groups: ``alpha``, ``EI``, ``EA``, ``GJ``, ``Q``,
   ``n_w``, ``kappa1``, ``kappa2``, ``eps_v`` (the numerics names ``N``, ``dt``, ``scheme``,
   ``periods``, ``protocol``, ``dim`` are not continuous parameters of a limit cycle);
 * a dotted key of a numeric field, ``body.alpha_axial``, ``actuation.phase``, with ``[i]`` for
@@ -11,7 +11,7 @@ A parameter is named as ``--set`` names a value (:mod:`fem_rod.scene.loader`):
 * an envelope knot, ``actuation.envelope[k]`` (or ``envelope[k]``): the amplitude factor of
   knot ``k`` (its position along the body stays; ``actuation.envelope[k][0]`` names the position).
 
-Sensitivities are taken with respect to the dimensionless scene (MODEL.md §1): a dotted key
+Sensitivities are taken with respect to the dimensionless scene (docs/theory/rod.md#theory-units): a dotted key
 is a field of the dimensionless scene, so in an SI scene file only the short names (and the
 envelope, which is a factor) are accepted there. ``fem-rod optimize`` applies values through
 ``--set`` (so a dotted key of an SI file is in the file's units, :func:`override_texts`).

@@ -8,11 +8,11 @@ failure comes back with ``status = "failed"`` and the solver's message (from
 and other ``BaseException`` pass through, so an interrupted point is left to be
 computed again, never recorded as a failure.
 
-Values are the numeric entries of :func:`fem_rod.report.summary` (MODEL.md §9
+Values are the numeric entries of :func:`fem_rod.report.summary` (docs/theory/rod.md#theory-observables
 observables and run statistics) as floats: ``None`` (undefined, e.g. the
 efficiency without muscle power) becomes NaN, ``True``/``False`` become 1/0.
 For a point that did not complete only the run statistics are kept; gait
-observables of a run cut short would measure a transient (MODEL.md §11).
+observables of a run cut short would measure a transient (docs/theory/steady_states.md#theory-finite-run).
 """
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ A spec is a TOML file; paths in it are relative to the file::
     scene = "../scenes/nominal.toml"     # required
     output = "../../out/sweeps/x.nc"     # required; the netCDF file the results grow in
     solver = "box"                       # box | fem (default box)
-    protocol = "finite"                  # run.protocol, MODEL.md §11 (default: the scene's; or an axis)
+    protocol = "finite"                  # run.protocol, docs/theory/steady_states.md#theory-steady-states (default: the scene's; or an axis)
     continuation = "alpha"               # steady points: follow the limit cycle along this axis
     observables = ["stride", "efficiency"]   # default: every numeric output of report.summary()
     description = "free text"

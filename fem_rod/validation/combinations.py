@@ -1,4 +1,4 @@
-"""Combinations of a scene's sections that no solver can honour (MODEL.md §6): ends, loads, static solves."""
+"""Combinations of a scene's sections that no solver can honour (docs/theory/rod.md#theory-boundary-conditions): ends, loads, static solves."""
 from __future__ import annotations
 
 import numpy as np
@@ -8,7 +8,7 @@ from fem_rod.scene.model import Scene
 
 
 def combination_problems(scene: Scene) -> list[str]:
-    """What no solver can do with this scene (MODEL.md §6): one line per problem, naming the field."""
+    """What no solver can do with this scene (docs/theory/rod.md#theory-boundary-conditions): one line per problem, naming the field."""
     problems = []
     static = scene.run.mode == "static"
     init = scene.initial

@@ -2,7 +2,7 @@
 
 A frame holds
 
-* the body, a tube coloured by its curvature ``Ω_b`` (MODEL.md §2), with a dark
+* the body, a tube coloured by its curvature ``Ω_b`` (docs/theory/rod.md#theory-darboux), with a dark
   dot on the head (``s = L``), so that the viewer sees which way it crawls;
 * the centre of mass's path: the whole run in grey, the part up to now in black;
 * the environment (:func:`draw_environment`): the ground plane ``z = 0`` under a
@@ -190,7 +190,7 @@ def draw_environment(plotter, scene: Scene, bounds: np.ndarray, step: float, z: 
     """Draw what surrounds the body in ``scene`` over ``bounds`` ((x0, y0), (x1, y1)), at height ``z``.
 
     Today that is a square grid of spacing ``step`` at height ``z`` and, when the
-    scene has ground, the ground plane under it (MODEL.md §4: the plane that
+    scene has ground, the ground plane under it (docs/theory/environment.md#theory-env-default: the plane that
     carries the weight; a little lower than the grid, so that the grid shows).
     Without ground the grid alone gives the reference. A terrain or a friction map
     (docs/environment.md) replaces the plane by the ground shaded from the ground's

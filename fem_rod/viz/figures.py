@@ -1,4 +1,4 @@
-"""Matplotlib figures of one run (MODEL.md §9; the paper's gait figure).
+"""Matplotlib figures of one run (docs/theory/rod.md#theory-observables; the paper's gait figure).
 
 :func:`draw_gait` fills four axes: the trajectory in the ground plane (centre
 of mass, head and tail paths, a dot at the centre of mass at the start of every

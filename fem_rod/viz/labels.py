@@ -1,5 +1,5 @@
 """Units of pictures: lengths in body lengths ``L`` and times in forcing periods ``T``
-(MODEL.md §1), or in metres and seconds for a scene written in SI units."""
+(docs/theory/rod.md#theory-units), or in metres and seconds for a scene written in SI units."""
 from __future__ import annotations
 
 from fem_rod.scene.model import Scene

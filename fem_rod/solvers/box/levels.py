@@ -1,4 +1,4 @@
-"""What both box solvers do with their time levels (MODEL.md §3, §7).
+"""What both box solvers do with their time levels (docs/theory/rod.md#theory-balance-laws, docs/theory/box_method.md#theory-box-time).
 
 A box solver keeps its two newest accepted time levels (``self._levels``, newest
 first; dataclasses of type ``self.level_type``). This mixin saves and restores

@@ -1,4 +1,4 @@
-"""The paper's box method for planar motion (MODEL.md §3 planar reduction, §6, §7).
+"""The paper's box method for planar motion (docs/theory/rod.md#theory-planar-motion, docs/theory/rod.md#theory-boundary-conditions, docs/theory/box_method.md#theory-box-planar).
 
 The box equations are in :mod:`fem_rod.solvers.box.planar_equations`; this
 module holds the time levels, applies the actuation, the end conditions and the

@@ -1,4 +1,4 @@
-"""Planar box equations: MODEL.md §3 reduced to the ground plane, discretised as §7.
+"""Planar box equations: docs/theory/rod.md#theory-balance-laws reduced to the ground plane, discretised as docs/theory/box_method.md#theory-box-planar.
 
 Unknowns per node, ``y = [T_τ, T_n, V_τ, V_n, θ, Ω_b]`` (local components,
 ``τ = (cos θ, sin θ)``, ``b = k``). ``T_τ`` replaces the paper's ``ε`` as the
@@ -16,12 +16,12 @@ inextensible limit ``1/EA = 0`` is regular. With ``w = ∂θ/∂t``, ``e = 1 + �
 ``(1, 0)`` (Kirchhoff). The box for cell ``k+½`` evaluates every undifferentiated
 term at the cell mean of its two nodes, ``∂/∂s`` as the nodal difference over
 ``Δs`` and ``∂/∂t`` with the BDF rule of the scheme; the moment is evaluated at
-the nodes first, then differenced (§7). ``(f, q)`` is the load of the surroundings per
+the nodes first, then differenced (docs/theory/box_method.md#theory-box-nodal-moment). ``(f, q)`` is the load of the surroundings per
 unstretched length (the ground's friction, a slope, a medium, obstacles:
 :mod:`fem_rod.solvers.box.environment`), in the cell's frame. Gravity adds ``m g`` (local
 components ``g·τ``, ``g·n`` at the cell's mean angle) to the momentum rows.
 
-End rows (§6), three at each end, chosen by the end's parameters (``E_*``):
+End rows (docs/theory/box_method.md#theory-box-ends), three at each end, chosen by the end's parameters (``E_*``):
 ``(T_τ, T_n) = `` the end force or ``(V_τ, V_n) = `` the end velocity (given in local
 components, or in global ones and rotated by the end's ``θ``), and ``M_b = `` the
 end moment or ``θ = `` the held angle. Free ends: ``T_τ = T_n = M_b = 0``.
@@ -195,7 +195,7 @@ def box_rows(yl, yr, hl, hr, hel, her, mal, mar, torque, par, out, jac_left, jac
 
 @numba.njit(cache=True)
 def end_rows(y, h, active, par, base, out, jac):
-    """The three boundary rows of one end (MODEL.md §6) and their derivatives by its node.
+    """The three boundary rows of one end (docs/theory/rod.md#theory-boundary-conditions) and their derivatives by its node.
 
     Rows 0, 1: ``T - F`` or ``V - v`` (``y[slot] - target``), the target rotated into the
     local frame by the end's ``θ`` when it is given in global components; row 2:

@@ -1,4 +1,4 @@
-"""The paper's box method in 3D (MODEL.md §3 with Euler parameters, §4–§7).
+"""The paper's box method in 3D (docs/theory/rod.md#theory-balance-laws with Euler parameters; docs/theory/box_method.md#theory-box-3d).
 
 The box equations are in :mod:`fem_rod.solvers.box.spatial_equations`; this
 module holds the time levels, applies the actuation (torque about ``b``, plus

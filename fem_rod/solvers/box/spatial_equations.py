@@ -1,4 +1,4 @@
-"""Spatial box equations: MODEL.md §3 in full (13 unknowns), discretised as §7.
+"""Spatial box equations: docs/theory/rod.md#theory-balance-laws in full (13 unknowns), discretised as docs/theory/box_method.md#theory-box-3d.
 
 Unknowns per node, local components::
 
@@ -21,7 +21,7 @@ a medium, obstacles: :mod:`fem_rod.solvers.box.environment`), in the cell's fram
 
 Box of cell ``k+½``: undifferentiated terms at the cell mean ``ū`` of the two nodes'
 local components, ``∂/∂s`` as the nodal difference over ``Δs``, ``∂/∂t`` by the BDF
-rule at the nodes; the moment is formed at the nodes, then differenced (§7). The two
+rule at the nodes; the moment is formed at the nodes, then differenced (docs/theory/box_method.md#theory-box-nodal-moment). The two
 kinematic relations are taken on the rotation group, so that planar frames reproduce
 the planar box (``θ_{k+1} - θ_k = Δs Ω_b`` and ``ω_b`` = the BDF rate of ``θ``) exactly:
 
@@ -36,7 +36,7 @@ the planar box (``θ_{k+1} - θ_k = Δs Ω_b`` and ``ω_b`` = the BDF rate of ``
 Gravity adds ``m C(β̄) g / |β̄|²`` (the global body force per unit mass in the cell's mean
 frame) to the momentum rows.
 
-Boundary rows (§6): tail six end rows and ``|β|² = 1``, head six end rows; free ends
+Boundary rows (docs/theory/box_method.md#theory-box-ends): tail six end rows and ``|β|² = 1``, head six end rows; free ends
 ``T = 0, M = 0``. An end's rows are chosen by its parameters (``E_*``): rows 0–2
 ``T = F`` or ``V = v`` (the target in local components, or in global ones turned into
 the end's frame by ``C(β)``), rows 3–5 ``M = M_end`` (local or global likewise) or the
@@ -240,7 +240,7 @@ def difference_slopes(par, out):
 
 @numba.njit(cache=True)
 def end_rows(y, moment, slopes, par, base, out, jac):
-    """The six boundary rows of one end (MODEL.md §6) and their derivatives by its node's unknowns.
+    """The six boundary rows of one end (docs/theory/rod.md#theory-boundary-conditions) and their derivatives by its node's unknowns.
 
     ``y`` the end node's unknowns, ``moment`` its nodal moment (local), ``slopes`` the
     diagonal of D (``∂M/∂Ω``); ``base`` is ``P_TAIL`` or ``P_HEAD``.

@@ -1,4 +1,4 @@
-"""The FEniCSx mixed finite-element solver (MODEL.md §8); DOLFINx is imported here only."""
+"""The FEniCSx mixed finite-element solver (docs/theory/fem.md#theory-fem); DOLFINx is imported here only."""
 from __future__ import annotations
 
 from fem_rod.scene.model import Scene

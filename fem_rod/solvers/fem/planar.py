@@ -1,4 +1,4 @@
-"""FEniCSx mixed finite-element solver of planar scenes (MODEL.md §8).
+"""FEniCSx mixed finite-element solver of planar scenes (docs/theory/fem.md#theory-fem).
 
 The residual is :func:`fem_rod.forms.planar_rod.planar_rod_residual` on an interval mesh
 of the material line (``N - 1`` cells, so the vertices are the box method's nodes).
@@ -6,7 +6,7 @@ Element pairs (``numerics.fem_elements``): ``P1-DG0`` (r, θ, M in P1, force and
 in DG0) or ``P2-DG1``. Position of degree k with the force in DG(k-1) puts ``r'`` and
 the multiplier in the same space, so the constraint ``r' = (1+ε)τ`` holds cell-wise and
 no bubble of ``r`` is left free; a P2/DG0 pair leaves the P2 bubble unconstrained and
-slips under friction (MODEL.md §8, ``docs/fem_solver.md``).
+slips under friction (docs/theory/fem.md#theory-fem-elements, ``docs/fem_solver.md``).
 
 Time, Newton, ends and the shared machinery: :mod:`fem_rod.solvers.fem.stepping`. Held
 ends fix the position dofs (and the angle dof when clamped); end forces and moments are

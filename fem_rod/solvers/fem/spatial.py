@@ -1,4 +1,4 @@
-"""FEniCSx mixed finite-element solver of 3D scenes (MODEL.md §2–§4, §6, §8).
+"""FEniCSx mixed finite-element solver of 3D scenes (docs/theory/rod.md, docs/theory/environment.md, docs/theory/fem.md#theory-fem-3d).
 
 The residual is :func:`fem_rod.forms.spatial_rod.spatial_rod_residual` on an interval mesh
 of the material line (``N - 1`` cells, so the vertices are the box method's nodes).

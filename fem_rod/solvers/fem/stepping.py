@@ -1,6 +1,6 @@
 """What both FEM solvers share: set-up, coefficients, BDF levels, the Newton solve, sampling.
 
-The BDF rule of :mod:`fem_rod.time_schemes` (MODEL.md §7's time discretisation, as in
+The BDF rule of :mod:`fem_rod.time_schemes` (the time discretisation of docs/theory/box_method.md#theory-box-time, as in
 the box method): ``ẏ_n = a0 y_n + h``, ``h = (a1 y_{n-1} + a2 y_{n-2})/Δt``, applied to the
 mixed unknown ``u`` (so the velocity is the rate of the position) and to its rate ``v``
 (so the acceleration is the rate of the velocity). A static solve (``run.mode =
