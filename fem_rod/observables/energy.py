@@ -3,7 +3,7 @@
 With ``E = K + U``, ``K = ½ ∫ (m |V|² + J ω_τ² + I |ω - ω_τ τ|²) ds`` (``J`` the polar
 rotary inertia of 3D scenes, ``ω_τ`` the spin about the tangent, ``I`` the rotary inertia
 of bending, ``body.bending_inertia``), ``U = ½ ∫ (EI |Ω_bend - Ω0|² + GJ Ω_τ² + EA ε²) ds``
-(``Ω0`` the natural curvature, planar scenes), the balance of the standard Kirchhoff form is
+(``Ω0`` the natural curvature, planar scenes), the balance of the standard Kirchhoff form is::
 
     dE/dt = P_muscle - D_damping + P_ground + P_gravity + P_ends,
     P_muscle = ∫ p ds,  D_damping = ∫ EI α |∂Ω/∂t|² ds (+ EA α_a ε̇²),  P_ground = ∫ F_e·V ds,
@@ -60,7 +60,7 @@ class EnergyBudget:
         return energy - energy[0] - supplied
 
     def relative_residual(self) -> float:
-        """max |residual| over the run, relative to the largest energy flow."""
+        """max ``|residual|`` over the run, relative to the largest energy flow."""
         scale = max(np.max(np.abs(self.muscle_work)), np.max(self.damping_loss),
                     np.max(np.abs(self.ground_work)), np.max(np.abs(self.gravity_work)),
                     np.max(np.abs(self.end_work)), np.max(self.kinetic + self.elastic), 1e-300)

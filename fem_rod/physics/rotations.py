@@ -3,14 +3,14 @@
 Conventions (docs/theory/rod.md#theory-euler-parameters; the paper's eq. 2): ``β = (β0, β1, β2, β3)``,
 ``[τ; n; b] = C(β) [i; j; k]``, and ``R = Cᵀ`` maps local components to global
 ones (``τ = R e1``). With the Hamilton product ``p ⊗ q`` one has
-``R(p ⊗ q) = R(p) R(q)`` and
+``R(p ⊗ q) = R(p) R(q)`` and::
 
     G(β) = [[-β1,  β0,  β3, -β2],
             [-β2, -β3,  β0,  β1],
             [-β3,  β2, -β1,  β0]],      G Gᵀ = |β|² I,   G β = 0,
     β ⊗ (0, w) = Gᵀ(β) w,
 
-so that (local components, ``'`` = ∂/∂s, ``˙`` = ∂/∂t)
+so that (local components, ``'`` = ∂/∂s, ``˙`` = ∂/∂t)::
 
     Ω = 2 G(β) β'   ⇔   β' = ½ Gᵀ(β) Ω = ½ β ⊗ (0, Ω),      ω = 2 G(β) β̇,
     C' = -[Ω]× C,   Ċ = -[ω]× C.

@@ -24,7 +24,7 @@ search):
 The size of the update alone is not enough: when the line search bottoms out (``λ = 1/64``)
 a damped update can be tiny while the state is far from the solution. Testing the full step
 of the last iteration, rather than the step still to come, leaves the state an order of
-convergence below the tolerance (error ~ |δ|²), which keeps solutions smooth in the data
+convergence below the tolerance (error ~ ``|δ|²``), which keeps solutions smooth in the data
 (period maps, planar scenes run in 3D agree to round-off). Both numbers are returned, so
 every step reports them (:class:`~fem_rod.solvers.base.StepReport`); the FEM solvers apply
 the same test (:mod:`fem_rod.solvers.fem.snes`).
