@@ -2,12 +2,13 @@
 #   make demo        the paper's nominal crawler with the FEM and the box solver: table, VTK, GIF, figure in out/nominal
 #   make test        the test suite, on both cores (pytest-xdist)
 #   make test-fast   the tests that take under about 2 s each (day-to-day work)
+#   make docs        the manual (Sphinx, warnings are errors), tutorials executed: docs/_build/html
 #   make reproduce   every table and figure of docs/reproduction.md (about an hour on 2 cores)
 VENV ?= .venv
 VENV_DOLFINX_NEW ?= .venv-dolfinx-new
 PY := $(VENV)/bin/python
 
-.PHONY: setup warm demo test test-fast test-fem-current bench reproduce clean
+.PHONY: setup warm demo test test-fast test-fem-current bench docs reproduce clean
 WORKERS ?= 2
 
 setup:
@@ -46,8 +47,16 @@ reproduce: setup
 	@mkdir -p out
 	bash -o pipefail -c '$(VENV)/bin/fem-rod reproduce $(REPRODUCE_ARGS) 2>&1 | tee -a out/reproduce.log'
 
+# The manual: every warning is an error (broken internal links and references among them); the
+# tutorials (the demos) are executed with short runs and cached in docs/_build/.jupyter_cache.
+# make test builds it without executing them (tests/test_docs.py). DOCS_EXECUTE=off skips execution.
+DOCS_EXECUTE ?= cache
+docs: setup
+	FEM_ROD_DOCS_EXECUTE=$(DOCS_EXECUTE) $(VENV)/bin/sphinx-build -b html -W --keep-going -n docs docs/_build/html
+	@echo "manual: docs/_build/html/index.html"
+
 bench: setup
 	$(PY) benchmarks/bench_box.py
 
 clean:
-	rm -rf out .pytest_cache
+	rm -rf out .pytest_cache docs/_build

@@ -6,7 +6,7 @@
 #       format_name: light
 # ---
 
-# # One proprioceptive controller, crawling and swimming (issue 13 §3, docs/actuation.md §6)
+# # One proprioceptive controller, crawling and swimming (docs/actuation.md §6)
 #
 # The controller of `demos/scenes/proprioceptive_crawler.toml` (units switched by the curvature
 # ahead of them, a self-oscillating head) drives the same body on frictional ground (the paper's

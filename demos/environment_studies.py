@@ -8,7 +8,7 @@
 
 # # Two environment studies: crawling uphill, and the same gait crawling and swimming
 #
-# Issue 12 §6 asks for the results users would ask first (docs/environment.md):
+# The results users ask for first (docs/environment.md):
 #
 # 1. **Uphill speed against the slope angle, up to the angle where it fails.** The nominal
 #    crawler (`demos/scenes/slope.toml`: EI~ 13, Q~ 66, κ2 7.8, κ1 0, α~ 0.1, gravity

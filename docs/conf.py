@@ -132,6 +132,8 @@ def _modules_page() -> str:
     docstring cites resolves)."""
     documented = set()
     for page in (DOCS / "api").glob("*.md"):
+        if page.name in ("modules.md", "public.md"):   # generated here
+            continue
         for line in page.read_text().splitlines():
             if line.strip().startswith(".. automodule::"):
                 documented.add(line.split("::", 1)[1].strip())

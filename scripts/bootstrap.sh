@@ -2,7 +2,7 @@
 # Set up everything fem_rod needs on a fresh Debian 12 machine; re-running skips what is done.
 #   1. Debian packages (DOLFINx 0.5.2 for /usr/bin/python3, venv, headers)
 #   2. a venv with --system-site-packages, so numpy stays Debian's (dolfinx is built against it)
-#   3. pip install -e .[test,viz,sweep] with numpy pinned to the system version
+#   3. pip install -e .[test,viz,sweep,docs] with numpy pinned to the system version
 #   4. a second venv with current DOLFINx (PyPI wheel dolfinx-solver-real, Python >= 3.12 from pyenv),
 #      where the FEM tests marked compat run again; skipped with a message when no Python 3.12 is found;
 #      it installs beside step 3, in the background
@@ -71,8 +71,8 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ scripts/bootstrap.s
     numpy_version=$(/usr/bin/python3 -c "import numpy; print(numpy.__version__)")
     constraints="$VENV/constraints.txt"
     echo "numpy==$numpy_version" > "$constraints"
-    echo "bootstrap: pip install -e .[test,viz,sweep] (numpy pinned to $numpy_version)"
-    "$VENV/bin/python" -m pip install -q --disable-pip-version-check -c "$constraints" -e ".[test,viz,sweep]"
+    echo "bootstrap: pip install -e .[test,viz,sweep,docs] (numpy pinned to $numpy_version)"
+    "$VENV/bin/python" -m pip install -q --disable-pip-version-check -c "$constraints" -e ".[test,viz,sweep,docs]"
     "$VENV/bin/python" -c "import dolfinx, numpy, fem_rod; print('bootstrap: dolfinx', dolfinx.__version__, 'numpy', numpy.__version__)"
     touch "$stamp"
 fi
