@@ -4,8 +4,10 @@ Nominal times are ``t_n = n Δt`` (integer-indexed, no float accumulation). A
 step whose Newton solve fails is split in two, recursively, up to
 ``numerics.max_halvings`` times; the next nominal step starts at the full
 ``Δt`` again (variable-step BDF2 handles the ratio). A final failure, or a
-non-finite field, stops the run with :class:`StepFailure`; the result then
-holds everything recorded up to that point and says where and why.
+recorded sample that is no state of a rod (a non-finite field, or a section
+compressed through zero length, ``1 + ε <= 0``: :func:`check_sample`), stops the
+run with :class:`StepFailure`; the result then holds everything recorded up to
+that point and says where and why (status ``failed``, never ``completed``).
 
 A static solve (``run.mode = "static"``) is the same loop over the load factor:
 ``λ_k = k / run.load_steps``, ``k = 1 … load_steps``, handed to ``try_step`` in
@@ -205,8 +207,7 @@ def simulate(scene: Scene, solver: str | RodSolver = "box", progress: bool = Fal
                 stats.n_steps = n
                 if n % output_every == 0 or n == n_steps:
                     recorder.record(_sampled(rod))
-                    if not recorder.last_is_finite():
-                        raise StepFailure(f"non-finite field at {variable} = {rod.time:.6g}", rod.time)
+                    check_sample(recorder, variable, rod.time)
                 if on_step is not None:
                     on_step(rod, n)
                 bar.update(1)
@@ -226,6 +227,14 @@ def simulate(scene: Scene, solver: str | RodSolver = "box", progress: bool = Fal
     hooks = getattr(rod, "hooks", None)   # Python hooks and controllers are recorded by name
     extras = {"hooks": hooks.hooks.names()} if hooks is not None else {}
     return Result(scene, rod.name, recorder.trajectory(), stats, status, message, extras)
+
+
+def check_sample(recorder: Recorder, variable: str, time: float) -> None:
+    """Stop the run (:class:`StepFailure`) at a recorded sample that is not a state of a rod
+    (:meth:`fem_rod.trajectory.Recorder.last_problem`): what comes after it would be no answer."""
+    problem = recorder.last_problem()
+    if problem is not None:
+        raise StepFailure(f"{problem} (at {variable} = {time:.6g})", time)
 
 
 def _sampled(rod: RodSolver):
@@ -277,8 +286,7 @@ def _run_adaptive(rod: RodSolver, scene: Scene, recorder: Recorder, stats: RunSt
         stats.n_steps = accepted
         if accepted % numerics.output_every == 0 or t_new >= t_end:
             recorder.record(_sampled(rod))
-            if not recorder.last_is_finite():
-                raise StepFailure(f"non-finite field at t = {rod.time:.6g}", rod.time)
+            check_sample(recorder, "t", rod.time)
         bar.update(max(0, min(nominal_steps, int(rod.time / t_end * nominal_steps)) - bar.done))
         dt = min(dt * min(ADAPTIVE_GROW, max(ADAPTIVE_SHRINK, factor)), dt_max)
         position.update(n=accepted, dt=dt)

@@ -94,9 +94,20 @@ class Recorder:
     def capacity(self) -> int:
         return self._capacity
 
-    def last_is_finite(self) -> bool:
+    def last_problem(self) -> str | None:
+        """Why the newest sample is not a state of a rod, or None: a non-finite field (named), or a
+        section compressed through zero length (``1 + eps <= 0``: the discrete rod has turned inside out)."""
         i = self._count - 1
-        return all(np.all(np.isfinite(a[i])) for a in self._fields.values())
+        for name, array in self._fields.items():
+            if not np.all(np.isfinite(array[i])):
+                return f"non-finite field {name}"
+        stretch = 1.0 + self._fields["eps"][i]
+        k = int(np.argmin(stretch))
+        if stretch[k] <= 0.0:
+            return (f"non-physical state: the rod is compressed through zero length at node {k} (s = {self.s[k]:.4g}): "
+                    f"1 + eps = {stretch[k]:.3g} (allowed: 1 + eps > 0); the loads are too large for body.EA, or "
+                    f"numerics.dt too large to follow them")
+        return None
 
     def _grow(self) -> None:
         self._capacity *= 2

@@ -15,7 +15,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from fem_rod.cli.common import EXIT_INTERRUPTED, add_set_option, load_from_args
-from fem_rod.cli.options import choice_list, head_time_problems, level_problems, number, number_list
+from fem_rod.cli.options import choice_list, head_time_problems, increasing_problems, level_problems, number, number_list
 from fem_rod.cli.options import path as path_option
 from fem_rod.scene.model import Run
 
@@ -59,6 +59,7 @@ def _convergence(args) -> int:
     problems = []
     if len(nodes) < 3 or len(steps) < 3:
         problems.append("give at least three levels in --nodes and --steps-per-period (orders need three)")
+    problems += increasing_problems("--nodes", nodes) + increasing_problems("--steps-per-period", args.steps_per_period)
     for solver in solvers:
         for n in sorted(set(nodes)):
             level = scene.model_copy(update={"numerics": scene.numerics.model_copy(update={"N": n})})

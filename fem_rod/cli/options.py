@@ -111,6 +111,17 @@ def head_time_problems(head_time: Optional[float], duration: float) -> list[str]
     return []
 
 
+def increasing_problems(option: str, values: list) -> list[str]:
+    """Refinement levels must increase strictly, coarse to fine: a repeated or smaller level gives a
+    difference of zero or of the wrong sign, and the observed order from it means nothing."""
+    bad = [(a, b) for a, b in zip(values, values[1:]) if not b > a]
+    if not bad:
+        return []
+    a, b = bad[0]
+    return [f"{option} {','.join(f'{v:g}' for v in values)}: the levels must increase strictly, coarse to fine "
+            f"({b:g} after {a:g}; allowed: each level > the one before)"]
+
+
 def level_problems(scene, nodes: list[int], steps: list[float]) -> list[str]:
     """The levels of a convergence study (each N with the base dt, each dt with the base N), checked by the
     scene's own resolution rules (:mod:`fem_rod.validation.resolution`)."""
@@ -148,4 +159,5 @@ def _range_text(constraint: FieldInfo) -> str:
     return f" (allowed: {low}value{high})" if low or high else ""
 
 
-__all__ = ["number", "number_list", "path", "scheduler_address", "choice_list", "head_time_problems", "level_problems"]
+__all__ = ["number", "number_list", "path", "scheduler_address", "choice_list", "head_time_problems", "level_problems",
+           "increasing_problems"]

@@ -41,11 +41,14 @@ def measure_run(scene: Scene, solver: str, progress: bool = False, log_steps: bo
         from fem_rod.protocols.steady import periodic_steady_state
 
         steady = periodic_steady_state(scene, solver, progress=progress, start=start)
+        if not steady.converged and steady.result.completed:   # what was recorded is not the limit cycle
+            steady.result.status = "failed"
+            steady.result.message = f"the limit cycle did not converge: {steady.message}"
         data = summary(steady.result, steady.gait)
         data.update(steady=steady.converged, periodicity_residual=steady.residual,
                     transient_residual=steady.transient_residual, map_evaluations=steady.map_evaluations,
                     transient_periods=scene.run.periods)
-        if steady.message:
+        if steady.message and steady.converged:
             data["message"] = steady.message
         return Measurement(steady.result, steady.gait, data, steady.state if steady.converged else None, steady)
     result = simulate(scene, solver, progress=progress, log_steps=log_steps, checkpoint=checkpoint,

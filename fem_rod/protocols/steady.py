@@ -57,10 +57,11 @@ from fem_rod.observables.gait import GaitMetrics, measure_gait
 from fem_rod.observables.waves import scene_gravity
 from fem_rod.physics.actuation import travel_sign
 from fem_rod.scene.model import Scene
-from fem_rod.simulation import Result, advance, simulate
+from fem_rod.simulation import Result, advance, check_sample, simulate
 from fem_rod.solvers import make_solver
 from fem_rod.solvers.base import CycleState, StepFailure, UnsupportedScene
 from fem_rod.trajectory import Recorder
+from fem_rod.validation.combinations import steady_problems
 
 
 @dataclass
@@ -151,24 +152,8 @@ def _totals(steady: SteadyState, evaluations: int, started: float) -> SteadyStat
 
 
 def steady_environment_problems(scene: Scene) -> list[str]:
-    """Why the limit cycle of ``scene`` is not defined by this protocol's state (empty when it is).
-
-    The cycle state holds no position or heading (the rigid rotation is removed and the tail stays
-    where it is, :meth:`set_cycle_state`): a fixed point is a periodic orbit only when the
-    surroundings look the same from every position and heading. Obstacles, friction maps, terrain
-    and a slope do not; a uniform medium and static friction do.
-    """
-    env = scene.environment
-    if env is None:
-        return []
-    varying = [name for name, present in (("obstacles", env.obstacles is not None),
-                                          ("friction_map", env.friction_map is not None),
-                                          ("height", env.height is not None), ("slope", env.tilted)) if present]
-    if not varying:
-        return []
-    return [f"run.protocol = 'steady': environment.{', environment.'.join(varying)} depends on where the body "
-            f"is or which way it faces, and the limit-cycle state holds neither (a shifted or turned crawler "
-            f"is the same state): use run.protocol = 'finite'"]
+    """The steady protocol's refusals that concern the ``[environment]`` (:func:`steady_problems`)."""
+    return [p for p in steady_problems(scene) if "environment." in p]
 
 
 def shoot_cycle(scene: Scene, solver: str = "box", tol: float = 1e-8, max_evaluations: int = 300,
@@ -179,11 +164,9 @@ def shoot_cycle(scene: Scene, solver: str = "box", tol: float = 1e-8, max_evalua
     to continue from; the transient is then one period from that state.
     """
     started = wallclock.perf_counter()
-    if scene.dim != 2:
-        raise UnsupportedScene([f"run.protocol = 'steady' is implemented for planar scenes only, with the "
-                                f"box or fem solver (not {solver!r} with dim = {scene.dim})"], "scene")
-    if steady_environment_problems(scene):
-        raise UnsupportedScene(steady_environment_problems(scene), "scene")
+    problems = steady_problems(scene.model_copy(update={"run": scene.run.model_copy(update={"protocol": "steady"})}))
+    if problems:
+        raise UnsupportedScene(problems, "scene")
     rod = make_solver(solver, scene)
     if not isinstance(rod, CycleState):
         raise UnsupportedScene([f"run.protocol = 'steady': the {solver} solver offers no cycle state"], "scene")
@@ -235,7 +218,11 @@ def shoot_cycle(scene: Scene, solver: str = "box", tol: float = 1e-8, max_evalua
         return float(np.max(np.abs(period_map(x) - x)) / np.max(np.abs(x)))
 
     message = ""
-    transient_residual = relative(x0)
+    try:
+        transient_residual = relative(x0)
+    except StepFailure as exc:   # the solver cannot step one period from the transient's end
+        return SteadyState(transient, None, float("nan"), float("nan"), False, evaluations,
+                           f"the period map from the transient failed: {exc}")
     x_star = x0
     # Anderson's least-squares history grows ill-conditioned near convergence; restarting it
     # from the best iterate every ANDERSON_RESTART evaluations keeps it going.
@@ -256,7 +243,10 @@ def shoot_cycle(scene: Scene, solver: str = "box", tol: float = 1e-8, max_evalua
         except BudgetExhausted as exc:
             finished, x_star, message = True, best["x"], f"not converged to {tol:g}: {exc}"
     # Converged is decided here, on the relative residual of the returned state, whatever Anderson said.
-    residual_at_star = relative(x_star)
+    try:
+        residual_at_star = relative(x_star)
+    except StepFailure as exc:
+        residual_at_star, message = float("nan"), f"not converged to {tol:g}: {exc}"
     converged = residual_at_star <= tol
     if converged:
         message = ""
@@ -274,9 +264,11 @@ def shoot_cycle(scene: Scene, solver: str = "box", tol: float = 1e-8, max_evalua
         for n in range(1, steps + 1):
             advance(rod, t0 + (n - 1) * dt, t0 + n * dt, scene.numerics.max_halvings, stats)
         recorder.record(rod.sample())
+        check_sample(recorder, "t", rod.time)
         for n in range(1, periods * steps + 1):
             advance(rod, start + (n - 1) * dt, start + n * dt, scene.numerics.max_halvings, stats)
             recorder.record(rod.sample())
+            check_sample(recorder, "t", rod.time)
     except StepFailure as exc:
         status, message = "failed", f"recording the cycle failed: {exc}"
     stats.newton_iterations = rod.newton_iterations

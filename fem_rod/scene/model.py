@@ -311,7 +311,8 @@ class Actuation(StrictModel):
             raise ValueError("actuation.components is empty: give at least one [[actuation.components]] "
                              "table, or leave the list out for the single wave")
         if self.components is not None or self.controller is not None:
-            clash = [name for name in SINGLE_WAVE_FIELDS if getattr(self, name) != type(self).model_fields[name].default]
+            # the keys given, not their values: an explicit default (mode = "torque") would be dropped too
+            clash = [name for name in SINGLE_WAVE_FIELDS if name in self.model_fields_set]
             if clash:
                 raise ValueError(f"actuation: {', '.join(clash)} belong to the single wave; with "
                                  f"[[actuation.components]] or [actuation.controller] give them per component")

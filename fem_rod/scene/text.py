@@ -6,12 +6,17 @@ import tomllib
 
 import tomli_w
 
-from fem_rod.scene.model import Scene
+from fem_rod.scene.model import SINGLE_WAVE_FIELDS, Scene
 
 
 def scene_to_toml(scene: Scene) -> str:
     """Canonical (dimensionless) TOML of ``scene``; ``load_scene`` reads it back unchanged."""
-    return tomli_w.dumps(scene.model_dump(exclude_none=True))
+    data = scene.model_dump(exclude_none=True)
+    actuation = data.get("actuation")
+    if actuation is not None and ("components" in actuation or "controller" in actuation):
+        for name in SINGLE_WAVE_FIELDS:   # not part of a composed actuation (given, they are refused)
+            actuation.pop(name, None)
+    return tomli_w.dumps(data)
 
 
 def scene_difference(stored: str, wanted: str) -> str:

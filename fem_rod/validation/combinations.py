@@ -1,4 +1,5 @@
-"""Combinations of a scene's sections that no solver can honour (MODEL.md §6): ends, loads, static solves."""
+"""Combinations of a scene's sections that no solver can honour (MODEL.md §6): ends, loads, static solves,
+and what the periodic steady state (``run.protocol = "steady"``) cannot define."""
 from __future__ import annotations
 
 import numpy as np
@@ -40,6 +41,41 @@ def combination_problems(scene: Scene) -> list[str]:
             problems += _planar_end_problems(field_name, end)
     if scene.dim == 2 and scene.loads.gravity is not None and scene.loads.gravity[2] != 0.0:
         problems.append("loads.gravity: a planar scene (dim = 2) moves in the x–y plane; gz must be 0")
+    if scene.run.protocol == "steady":
+        problems += steady_problems(scene)
+    return problems
+
+
+def steady_problems(scene: Scene) -> list[str]:
+    """Why the limit cycle of ``scene`` is not defined by the steady protocol's state (empty when it is).
+
+    The cycle state (:mod:`fem_rod.protocols.steady`) is the body's time levels with the rigid motion
+    removed, over one forcing period. It holds no position or heading, so the surroundings must look
+    the same from everywhere (obstacles, friction maps, terrain and a slope do not); it holds no
+    controller state (switches with hysteresis, muscle activations), and a self-oscillating controller
+    sets a period of its own, so a proprioceptive controller has no fixed point of the period map;
+    and it is planar, with nothing but the rod and its ground.
+    """
+    problems = []
+    if scene.dim != 2:
+        problems.append(f"run.protocol = 'steady': implemented for planar scenes only (dim = {scene.dim}); "
+                        f"use run.protocol = 'finite'")
+    if scene.run.mode == "static":
+        problems.append("run.protocol = 'steady': a static solve (run.mode = 'static') has no cycle")
+    if scene.actuation is not None and scene.actuation.controller is not None:
+        problems.append("run.protocol = 'steady': actuation.controller (a feedback with its own state and, with "
+                        "a self-oscillating head, its own period) has no limit cycle of the forcing period that "
+                        "the cycle state can hold: use run.protocol = 'finite'")
+    env = scene.environment
+    if env is not None:
+        varying = [name for name, present in (("obstacles", env.obstacles is not None),
+                                              ("friction_map", env.friction_map is not None),
+                                              ("height", env.height is not None), ("slope", env.tilted))
+                   if present]
+        if varying:
+            problems.append(f"run.protocol = 'steady': environment.{', environment.'.join(varying)} depends on "
+                            f"where the body is or which way it faces, and the limit-cycle state holds neither "
+                            f"(a shifted or turned crawler is the same state): use run.protocol = 'finite'")
     return problems
 
 
