@@ -234,6 +234,8 @@ def check_sample(recorder: Recorder, variable: str, time: float) -> None:
     (:meth:`fem_rod.trajectory.Recorder.last_problem`): what comes after it would be no answer."""
     problem = recorder.last_problem()
     if problem is not None:
+        if problem.startswith("non-finite"):   # the result keeps the samples before it, all finite
+            recorder.discard_last()
         raise StepFailure(f"{problem} (at {variable} = {time:.6g})", time)
 
 

@@ -90,6 +90,10 @@ class Recorder:
             array[i] = sample.fields[name]
         self._count += 1
 
+    def discard_last(self) -> None:
+        """Forget the newest sample (one that is no state of a rod is not kept as a result)."""
+        self._count = max(0, self._count - 1)
+
     @property
     def capacity(self) -> int:
         return self._capacity

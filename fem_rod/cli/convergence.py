@@ -45,6 +45,7 @@ def register(sub) -> None:
 
 
 def _convergence(args) -> int:
+    from fem_rod.io.files import InputFileError, read_json
     from fem_rod.io.output import OutputPathError, check_output_dir
     from fem_rod.io.results import json_text
     from fem_rod.scene.text import scene_to_toml
@@ -74,9 +75,9 @@ def _convergence(args) -> int:
     marker = args.out / "study.json"
     if marker.is_file() or (args.out / "runs").is_dir():
         try:
-            stored = json.loads(marker.read_text())
-        except (OSError, ValueError):
-            stored = None
+            stored = read_json(marker, "convergence study marker") if marker.is_file() else None
+        except InputFileError:
+            stored = None   # unreadable: another study's, or none (refused below without --overwrite)
         if stored != identity:
             if not args.overwrite:
                 raise OutputPathError(args.out, "--out holds the runs/ cache of another convergence study (another "

@@ -6,6 +6,7 @@ a pipe (``/dev/zero``, ``/dev/stdin``), unreadable (permissions) or larger than
 any input of its kind; :func:`read_text` then decodes strict UTF-8 and refuses
 binary data (NUL bytes), a UTF-8 byte-order mark (TOML files are BOM-less UTF-8;
 the message says how to save it) and undecodable bytes (naming line and column);
+:func:`read_json` parses strict JSON and validates its structure (the place that is wrong named);
 :func:`decode_file` runs any decoder (numpy, xarray) and turns whatever it
 raises on a damaged file into an :class:`InputFileError`. The CLI exits with
 code 2 on these errors.
@@ -21,7 +22,8 @@ import codecs
 import os
 import stat
 from pathlib import Path
-from typing import Callable, TypeVar
+from contextlib import contextmanager
+from typing import Callable, Iterator, TypeVar
 
 T = TypeVar("T")
 
@@ -93,6 +95,44 @@ def read_text(path: str | Path, what: str = "file") -> str:
                                    f"{column} (save the {what} as UTF-8)") from None
 
 
+def read_json(path: str | Path, what: str, shape=None):
+    """The JSON value of a small file, read by :func:`read_text`, its structure checked against ``shape``
+    (a type or a pydantic model, validated by ``pydantic.TypeAdapter``; None: any JSON).
+
+    Strict JSON (no NaN or Infinity); a syntax error names line and column, a structure error the
+    first wrong place (``evaluations.0.index``) and what was expected there."""
+    import json
+
+    text = read_text(path, what)
+
+    def refuse(constant):
+        raise ValueError(f"{constant} is not JSON (strict JSON has no NaN or infinity)")
+
+    try:
+        data = json.loads(text, parse_constant=refuse)
+    except json.JSONDecodeError as exc:
+        raise InputFileError(path, f"not a {what}: invalid JSON at line {exc.lineno}, column {exc.colno} "
+                                   f"({exc.msg})") from None
+    except (ValueError, RecursionError) as exc:
+        raise InputFileError(path, f"not a {what}: {exc}") from None
+    if shape is None:
+        return data
+    return check_structure(path, what, data, shape)
+
+
+def check_structure(path: str | Path, what: str, data, shape):
+    """``data`` (parsed from ``path``) validated against ``shape`` (module :func:`read_json`)."""
+    from pydantic import TypeAdapter, ValidationError
+
+    try:
+        return TypeAdapter(shape).validate_python(data)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "the top level"
+        raise InputFileError(path, f"not a {what}: at {where}: {first['msg']} "
+                                   f"({exc.error_count()} problem{'s' if exc.error_count() > 1 else ''})") from None
+
+
 def decode_file(path: str | Path, what: str, decode: Callable[[Path], T]) -> T:
     """``decode(path)`` for a readable file; any error of the decoder becomes an :class:`InputFileError`.
 
@@ -110,6 +150,34 @@ def decode_file(path: str | Path, what: str, decode: Callable[[Path], T]) -> T:
         detail = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else type(exc).__name__
         raise InputFileError(path, f"corrupted or truncated {what}, or not a {what} at all "
                                    f"({type(exc).__name__}: {detail})") from None
+
+
+class FileBusyError(InputFileError):
+    """Another process holds the lock of a file this one would write (nothing was run)."""
+
+
+@contextmanager
+def exclusive(path: str | Path, writer: str) -> Iterator[None]:
+    """Hold a lock beside ``path`` (``.NAME.lock``, on the real file, freed even by kill -9) so that two
+    processes never write one file; :class:`FileBusyError` ("another ``writer`` is writing this file")
+    when one does. Temporary files of writers that were killed mid-save are removed."""
+    import fcntl
+
+    given = Path(path)
+    target = real_path(given)   # two names of one file (a symlink) share one lock
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with open(target.with_name(f".{target.name}.lock"), "w") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            shown = given if given == target else f"{given} (= {target})"
+            raise FileBusyError(f"{shown}: another {writer} is writing this file") from None
+        for stale in target.parent.glob(f".{target.name}.tmp-*"):
+            stale.unlink(missing_ok=True)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
 
 
 def atomic_write(path: str | Path, write: Callable[[Path], object]) -> Path:

@@ -116,6 +116,8 @@ def _load_archive(path: Path, required: tuple[str, ...] = REQUIRED_FIELDS):
         fields = {name[len("field_"):]: archive[name] for name in archive.files if name.startswith("field_")}
     if t.ndim != 1 or s.ndim != 1 or t.size < 1 or s.size < 2 or t.dtype.kind != "f" or s.dtype.kind != "f":
         raise fail(f"damaged result file: t {t.shape} and s {s.shape} must be 1-D float arrays (s of 2 or more)")
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0) or not np.all(np.isfinite(s)):
+        raise fail("damaged result file: its times t and material points s must be finite, t non-decreasing")
     absent = [name for name in required if name not in fields]
     if absent:
         raise fail(f"incomplete result file: no field {', '.join(absent)}")
@@ -125,6 +127,10 @@ def _load_archive(path: Path, required: tuple[str, ...] = REQUIRED_FIELDS):
         if values.shape != expected or values.dtype.kind != "f":
             raise fail(f"damaged result file: field {name!r} has shape {values.shape} ({values.dtype}), "
                        f"expected {expected} floats")
+        if not np.all(np.isfinite(values)):   # a run never records one; nothing can be drawn or measured from it
+            sample = int(np.flatnonzero(~np.isfinite(values.reshape(t.size, -1)).any(axis=1))[0])
+            raise fail(f"damaged result file: field {name} has NaN or infinite values (first at sample {sample}, "
+                       f"t = {t[sample]:.6g}); allowed: finite values")
     return meta, t, s, fields
 
 

@@ -22,6 +22,7 @@ from typing import Callable
 
 import numpy as np
 
+from fem_rod.io.files import read_json
 from fem_rod.paper import studies as paper
 from fem_rod.paper.reproduction import MANIFEST, REPO, STUDIES, read_manifest
 
@@ -150,7 +151,7 @@ class Data:
 
     def json(self, name: str):
         if name not in self._cache:
-            self._cache[name] = json.loads((self.directory / f"{name}.json").read_text())
+            self._cache[name] = read_json(self.directory / f"{name}.json", "study result")
         return self._cache[name]
 
     def sweep_names(self) -> list[str]:

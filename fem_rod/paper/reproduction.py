@@ -42,6 +42,7 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
+from fem_rod.io.files import InputFileError, read_json
 from fem_rod.io.results import atomic_write
 from fem_rod.paper import studies as paper
 
@@ -345,9 +346,10 @@ def read_manifest(data: Path) -> dict:
     path = data / MANIFEST
     if not path.exists():
         return {"format": MANIFEST_FORMAT, "studies": {}}
-    manifest = json.loads(path.read_text())
-    if manifest.get("format") != MANIFEST_FORMAT:
-        raise ValueError(f"{path}: not a reproduction manifest (format {manifest.get('format')!r})")
+    manifest = read_json(path, "reproduction manifest", dict)
+    if manifest.get("format") != MANIFEST_FORMAT or not isinstance(manifest.get("studies"), dict):
+        raise InputFileError(path, f"not a reproduction manifest (format {manifest.get('format')!r}, expected "
+                                   f"{MANIFEST_FORMAT!r} with a 'studies' table)")
     return manifest
 
 

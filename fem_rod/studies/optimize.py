@@ -27,11 +27,12 @@ import sys
 import time as wallclock
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Literal, Optional
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
-from fem_rod.io.files import atomic_write
+from fem_rod.io.files import atomic_write, check_structure, exclusive, read_json
 from fem_rod.scene import SceneError
 from fem_rod.scene.model import Scene
 from fem_rod.studies.optimize_spec import OptimizeSpec, OptimizeSpecError
@@ -108,6 +109,31 @@ def _json_number(value):
     return value
 
 
+class StoredEvaluation(BaseModel):
+    """One evaluation as the history file holds it (its structure is checked on loading)."""
+
+    model_config = ConfigDict(extra="forbid")
+    index: int = Field(ge=0)
+    kind: Literal["path", "landscape"]
+    parameters: dict[str, float]
+    unit: list[float]
+    status: str
+    message: str
+    objective: Optional[float]
+    constraints: dict[str, Optional[float]]
+    penalised: Optional[float]
+    gradient: Optional[list[float]]
+    finished_at: str = ""
+
+
+class StoredHistory(BaseModel):
+    """The history file: its format, the optimisation's identity and the evaluations."""
+
+    format: str
+    identity: dict
+    evaluations: list[StoredEvaluation] = []
+
+
 class History:
     """Every evaluation, keyed by its exact parameter values; one JSON file written atomically."""
 
@@ -120,27 +146,26 @@ class History:
             self._load()
 
     def _load(self) -> None:
-        try:
-            data = json.loads(self.path.read_text())
-        except (OSError, ValueError) as exc:
-            raise OptimizeSpecError([f"{self.path}: not a readable history file ({exc}); use --overwrite to start "
-                                     "again"], "output") from None
-        if data.get("format") != HISTORY_FORMAT:
+        data = read_json(self.path, "history file")
+        if not isinstance(data, dict) or data.get("format") != HISTORY_FORMAT:
             raise OptimizeSpecError([f"{self.path}: not a fem-rod optimize history; use --overwrite or another "
                                      "output"], "output")
+        stored = check_structure(self.path, "fem-rod optimize history", data, StoredHistory)
         identity = json.loads(json.dumps(self.spec.identity()))
-        stored = data.get("identity", {})
-        differs = sorted(k for k in set(identity) | set(stored) if identity.get(k) != stored.get(k))
+        differs = sorted(k for k in set(identity) | set(stored.identity)
+                         if identity.get(k) != stored.identity.get(k))
+        names = sorted(p.name for p in self.spec.parameters)
+        if not differs and any(sorted(e.parameters) != names for e in stored.evaluations):
+            differs = ["the parameters of its evaluations"]
         if differs:
             raise OptimizeSpecError([f"{self.path} was written by a different optimisation (it differs in "
                                      f"{', '.join(differs)}); use --overwrite to start again, or another output"],
                                     "output")
-        for entry in data.get("evaluations", []):
-            entry = dict(entry)
-            for key in ("objective", "penalised"):
-                if entry.get(key) is None and key == "penalised":
-                    entry[key] = FAILED_VALUE
-            evaluation = Evaluation(**entry)
+        for entry in stored.evaluations:
+            values = entry.model_dump()
+            if values["penalised"] is None:
+                values["penalised"] = FAILED_VALUE
+            evaluation = Evaluation(**values)
             self.evaluations.append(evaluation)
             self._by_key[self.key(evaluation.parameters)] = evaluation
 
@@ -299,6 +324,11 @@ def run_optimization(spec: OptimizeSpec, output: Path, *, workers: int = 1, sche
                      plots: bool = True) -> OptimizeReport:
     """Run (or resume) the optimisation of ``spec`` into the history file ``output``; then the best scene,
     the convergence plot and (two parameters, ``options.landscape``) the landscape."""
+    with exclusive(output, "optimisation"):   # two runs on one history would each overwrite the other's
+        return _run_optimization(spec, output, workers, scheduler, overwrite, progress, report, plots)
+
+
+def _run_optimization(spec, output, workers, scheduler, overwrite, progress, report, plots) -> OptimizeReport:
     report = report or OptimizeReport()
     started = wallclock.perf_counter()
     history = History(spec, output, overwrite=overwrite)

@@ -27,7 +27,6 @@ what differs.
 """
 from __future__ import annotations
 
-import fcntl
 import json
 from contextlib import contextmanager
 from pathlib import Path
@@ -37,7 +36,8 @@ import numpy as np
 import xarray as xr
 
 from fem_rod import __version__
-from fem_rod.io.files import InputFileError, atomic_write, decode_file, real_path
+from fem_rod.io.files import FileBusyError, InputFileError, atomic_write, decode_file
+from fem_rod.io.files import exclusive as files_exclusive
 from fem_rod.io.results import ResultFileError
 from fem_rod.scene.text import scene_difference, scene_to_toml
 from fem_rod.studies.point import STATUSES, PointOutcome
@@ -116,24 +116,12 @@ class SweepStore:
 
 @contextmanager
 def exclusive(path: str | Path) -> Iterator[None]:
-    """Hold a lock beside ``path`` so that two sweeps never write one file (released even by kill -9)."""
-    given = Path(path)
-    path = real_path(given)   # two names of one file (a symlink) share one lock
-    path.parent.mkdir(parents=True, exist_ok=True)
-    lock_path = path.with_name(f".{path.name}.lock")
-    with open(lock_path, "w") as lock:
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            shown = given if given == path else f"{given} (= {path})"
-            raise SweepFileError(f"{shown}: another sweep is writing this file") from None
-        # Temporary files of writers that were killed mid-save.
-        for stale in path.parent.glob(f".{path.name}.tmp-*"):
-            stale.unlink(missing_ok=True)
-        try:
+    """Hold a lock beside ``path`` so that two sweeps never write one file (:func:`fem_rod.io.files.exclusive`)."""
+    try:
+        with files_exclusive(path, "sweep"):
             yield
-        finally:
-            fcntl.flock(lock, fcntl.LOCK_UN)
+    except FileBusyError as exc:
+        raise SweepFileError(str(exc)) from None
 
 
 def read_sweep(path: str | Path) -> xr.Dataset:
