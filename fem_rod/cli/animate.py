@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from fem_rod.cli.common import EXIT_SOLVER_FAILED
+from fem_rod.cli.common import EXIT_SOLVER_FAILED, flags_excluding, refuse_flags
 from fem_rod.cli.options import number
 from fem_rod.cli.options import path as path_option
 
@@ -22,10 +22,10 @@ def register(sub) -> None:
     parser = sub.add_parser("animate", help="render a result file: animation (GIF/MP4) and gait figure (PNG)")
     parser.add_argument("result", type=path_option, help="result.npz written by 'fem-rod run --out'")
     parser.add_argument("--out", type=path_option, help="animation file (.gif or .mp4); default body.gif next to the result")
-    parser.add_argument("--frames", type=number(int, ge=1, le=100000), default=120,
-                        help="about this many frames, spread over the run (>= 1)")
-    parser.add_argument("--fps", type=number(int, ge=1, le=1000), default=20, help="frames per second (>= 1)")
-    parser.add_argument("--camera", choices=["follow", "path"], default="follow",
+    parser.add_argument("--frames", type=number(int, ge=1, le=100000),
+                        help="about this many frames, spread over the run (>= 1; default 120)")
+    parser.add_argument("--fps", type=number(int, ge=1, le=1000), help="frames per second (>= 1; default 20)")
+    parser.add_argument("--camera", choices=["follow", "path"],
                         help="follow the body, or frame the whole path with a fixed camera")
     parser.add_argument("--no-animation", action="store_true", help="only the PNG figure")
     parser.set_defaults(handler=_animate)
@@ -36,6 +36,8 @@ def _animate(args) -> int:
     from fem_rod.io.results import read_result
     from fem_rod.viz.figures import gait_figure
 
+    refuse_flags(flags_excluding(args, "no_animation", ("out", "frames", "fps", "camera"),
+                                 "they set the animation that --no-animation leaves out"))
     scene, traj, attrs = read_result(args.result)
     folder = args.result.parent
     movie = None
@@ -55,7 +57,8 @@ def _animate(args) -> int:
 
         movie.parent.mkdir(parents=True, exist_ok=True)
         try:
-            written = animate(traj, scene, movie, frames=args.frames, fps=args.fps, camera=args.camera)
+            written = animate(traj, scene, movie, frames=args.frames or 120, fps=args.fps or 20,
+                              camera=args.camera or "follow")
         except RuntimeError as exc:   # the renderer (a subprocess) failed
             print(f"fem-rod: {exc}", file=sys.stderr)
             return EXIT_SOLVER_FAILED

@@ -28,3 +28,32 @@ def load_from_args(args):
     if getattr(args, "protocol", None) is not None:
         overrides.append(f'protocol="{args.protocol}"')
     return load_scene(args.scene, overrides)
+
+
+def refuse_flags(problems: list[str]) -> None:
+    """A contradictory or meaningless combination of options: refused before any work (exit code 2)."""
+    if problems:
+        from fem_rod.scene import SceneError
+
+        raise SceneError(problems, "command line")
+
+
+def flag_given(args, name: str) -> bool:
+    """Whether the option ``name`` (its attribute) was given: options whose default matters are None by default."""
+    value = getattr(args, name, None)
+    return value not in (None, False, [])
+
+
+def flags_needing(args, needed: str, names: tuple[str, ...], why: str) -> list[str]:
+    """``--name needs --needed`` for each of ``names`` given without ``needed``."""
+    if flag_given(args, needed):
+        return []
+    return [f"--{n.replace('_', '-')} needs --{needed.replace('_', '-')} ({why})" for n in names if flag_given(args, n)]
+
+
+def flags_excluding(args, flag: str, names: tuple[str, ...], why: str) -> list[str]:
+    """``--flag and --name together`` for each of ``names`` given with ``flag``."""
+    if not flag_given(args, flag):
+        return []
+    return [f"--{flag.replace('_', '-')} and --{n.replace('_', '-')} together: {why}" for n in names
+            if flag_given(args, n)]

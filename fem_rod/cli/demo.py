@@ -2,10 +2,11 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from fem_rod.cli.options import number
+from fem_rod.cli.options import path as path_option
 from fem_rod.demo import FRAMES_PER_PERIOD, NOMINAL
+from fem_rod.scene.model import Run
 
 
 def register(sub) -> None:
@@ -15,9 +16,10 @@ def register(sub) -> None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scene", nargs="?", type=Path, default=NOMINAL, help="scene TOML file (default: nominal)")
-    parser.add_argument("--out", type=Path, help="output folder (default: out/<scene name>)")
-    parser.add_argument("--periods", type=float, help="run this many periods (overrides run.periods)")
+    parser.add_argument("scene", nargs="?", type=path_option, default=NOMINAL, help="scene TOML file (default: nominal)")
+    parser.add_argument("--out", type=path_option, help="output folder (default: out/<scene name>)")
+    parser.add_argument("--periods", type=number(float, field=Run.model_fields["periods"]),
+                        help="run this many periods (overrides run.periods)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="override a scene value, as in 'fem-rod run --set'")
     parser.add_argument("--frames", type=number(int, ge=2, le=100000),

@@ -11,7 +11,7 @@ import os
 import sys
 from concurrent.futures.process import BrokenProcessPool
 
-from fem_rod.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_SOLVER_FAILED
+from fem_rod.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_SOLVER_FAILED, flags_excluding, refuse_flags
 from fem_rod.cli.options import number, scheduler_address
 from fem_rod.cli.options import path as path_option
 
@@ -40,6 +40,9 @@ def _optimize(args) -> int:
     from fem_rod.studies.optimize import OptimizeReport, run_optimization
     from fem_rod.studies.optimize_spec import load_optimize_spec
 
+    refuse_flags(flags_excluding(args, "dry_run", ("overwrite", "no_plots"), "a dry run computes and writes nothing")
+                 + flags_excluding(args, "scheduler", ("workers",), "the Dask scheduler's workers evaluate the "
+                                                                   "points, not local processes"))
     spec = load_optimize_spec(args.spec)
     output = args.out if args.out is not None else spec.output
     check_output_file(output, "the history file (--out or the spec's output)")

@@ -6,9 +6,11 @@ where the code is unchanged, then writes the report from the data files
 compares it with the committed reference numbers instead.
 
 Exit codes: 0 done (``--quick``: the subset matches the reference), 1 ``--quick``
-differs from the reference, 2 bad input (nothing was run), 3 a study left points
-pending or the report could not be written (missing data), 130 interrupted (the
-finished points are saved; run the same command again to resume).
+differs from the reference, 2 bad input (nothing was run: a contradictory or
+meaningless combination of options, :func:`flag_problems`, or ``--report-only``
+without the data), 3 a study left points pending or the report could not be
+written after the studies ran (missing data), 130 interrupted (the finished
+points are saved; run the same command again to resume).
 """
 from __future__ import annotations
 
@@ -16,7 +18,9 @@ import sys
 import time
 from pathlib import Path
 
-from fem_rod.cli.common import EXIT_BAD_INPUT, EXIT_SOLVER_FAILED
+from fem_rod.cli.common import EXIT_BAD_INPUT, EXIT_SOLVER_FAILED, flags_excluding, flags_needing, refuse_flags
+from fem_rod.cli.options import number
+from fem_rod.cli.options import path as path_option
 
 EXIT_DIFFERS = 1
 EXIT_INTERRUPTED = 130
@@ -43,10 +47,11 @@ def register(sub) -> None:
                         help="--quick: write the subset over the committed reference (when a change of the "
                              "numbers is meant; commit it with the reason)")
     parser.add_argument("--list", action="store_true", help="list the studies and the state of their data")
-    parser.add_argument("--workers", type=int, help="local worker processes for the sweeps (default: every core)")
-    parser.add_argument("--data", type=Path, help="data directory (default demos/reproduction/data)")
-    parser.add_argument("--docs", type=Path, help="where reproduction.md and figures/ go (default docs/)")
-    parser.add_argument("--out", type=Path, default=Path("out/reproduction-quick"),
+    parser.add_argument("--workers", type=number(int, ge=1, le=4096),
+                        help="local worker processes for the sweeps (default: every core)")
+    parser.add_argument("--data", type=path_option, help="data directory (default demos/reproduction/data)")
+    parser.add_argument("--docs", type=path_option, help="where reproduction.md and figures/ go (default docs/)")
+    parser.add_argument("--out", type=path_option,
                         help="--quick: where the subset's sweep file goes (default out/reproduction-quick)")
     parser.set_defaults(handler=_reproduce)
 
@@ -67,12 +72,10 @@ def _reproduce(args) -> int:
     except ImportError as exc:   # the sweep extra (xarray, dask) is not installed
         return _missing_extra(exc)
 
+    refuse_flags(flag_problems(args))
     args.data = args.data or reproduction.DEFAULT_DATA
     args.docs = args.docs or reproduction.DEFAULT_DOCS
-
-    if args.workers is not None and args.workers < 1:
-        print(f"fem-rod: --workers = {args.workers}: must be at least 1", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    args.out = args.out or Path("out/reproduction-quick")
     if args.quick:
         return _quick(args)
     try:
@@ -104,6 +107,20 @@ def _reproduce(args) -> int:
     return _report(args) or status
 
 
+def flag_problems(args) -> list[str]:
+    """Contradictory or meaningless combinations of reproduce's options (refused before any work)."""
+    problems = flags_needing(args, "quick", ("update_reference", "out"), "they concern the quick subset; the full "
+                                                                          "reproduction has no reference to update")
+    problems += flags_excluding(args, "quick", ("only", "fresh", "report_only", "no_report", "list", "data", "docs"),
+                                "--quick computes its own subset and compares it; it reads no study data and "
+                                "writes no report")
+    problems += flags_excluding(args, "report_only", ("fresh", "no_report", "only", "workers"),
+                                "--report-only computes nothing")
+    problems += flags_excluding(args, "list", ("fresh", "report_only", "no_report", "workers", "docs"),
+                                "--list only shows the studies and the state of their data")
+    return problems
+
+
 def _report(args) -> int:
     from fem_rod.paper.report import MissingData, write_report
 
@@ -111,7 +128,8 @@ def _report(args) -> int:
         written = write_report(args.data, args.docs, log=_log)
     except MissingData as exc:
         print(f"fem-rod: the report needs data that are not there yet:\n{exc}", file=sys.stderr)
-        return EXIT_SOLVER_FAILED
+        # --report-only was asked to draw from data that are not there: bad input, nothing was run
+        return EXIT_BAD_INPUT if args.report_only else EXIT_SOLVER_FAILED
     _warn_other_code(args.data)
     failed = [check for check in written.checks if not check.holds]
     print(f"report: {written.path} ({len(written.checks)} statements checked against the data, "

@@ -12,7 +12,7 @@ import os
 import sys
 from concurrent.futures.process import BrokenProcessPool
 
-from fem_rod.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_SOLVER_FAILED
+from fem_rod.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_SOLVER_FAILED, flags_excluding, refuse_flags
 from fem_rod.cli.options import number, scheduler_address
 from fem_rod.cli.options import path as path_option
 
@@ -32,7 +32,7 @@ def register(sub) -> None:
                        help="run on a Dask distributed scheduler, e.g. tcp://127.0.0.1:8786")
     sweep.add_argument("--retry-failed", action="store_true", help="compute failed and errored points again")
     sweep.add_argument("--overwrite", action="store_true", help="discard an existing sweep file and start again")
-    sweep.add_argument("--save-interval", type=number(float, ge=0, le=1e7), default=5.0, metavar="SECONDS",
+    sweep.add_argument("--save-interval", type=number(float, ge=0, le=1e7), metavar="SECONDS",
                        help="save the file at most this often while points finish (default 5; 0: after every point)")
     sweep.add_argument("--dry-run", action="store_true", help="validate the spec and show the grid; run nothing")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -47,6 +47,12 @@ def _sweep(args) -> int:
 
     from fem_rod.io.output import check_output_file
 
+    refuse_flags(flags_excluding(args, "dry_run", ("overwrite", "retry_failed", "save_interval"),
+                                 "a dry run computes and writes nothing")
+                 + flags_excluding(args, "overwrite", ("retry_failed",), "--overwrite discards every point, "
+                                                                      "so none is left to retry")
+                 + flags_excluding(args, "scheduler", ("workers",), "the Dask scheduler's workers compute the "
+                                                                   "points, not local processes"))
     spec = load_sweep_spec(args.spec)
     output = args.out if args.out is not None else spec.output
     check_output_file(output, "the sweep file (--out or the spec's output)")
@@ -64,7 +70,7 @@ def _sweep(args) -> int:
     report = SweepReport(output, spec.size, 0)
     try:
         run_sweep(spec, output, workers=workers, scheduler=args.scheduler, retry_failed=args.retry_failed,
-                  overwrite=args.overwrite, progress=not args.quiet, save_interval_s=args.save_interval,
+                  overwrite=args.overwrite, progress=not args.quiet, save_interval_s=5.0 if args.save_interval is None else args.save_interval,
                   report=report)
     except KeyboardInterrupt:
         print(f"fem-rod: interrupted after {report.computed} new points; the finished ones are saved in "
