@@ -7,7 +7,7 @@ VENV ?= .venv
 VENV_DOLFINX_NEW ?= .venv-dolfinx-new
 PY := $(VENV)/bin/python
 
-.PHONY: setup warm demo test test-fast test-fem-current bench reproduce clean
+.PHONY: setup warm demo test test-fast test-fem-current fuzz bench reproduce clean
 WORKERS ?= 2
 
 setup:
@@ -34,6 +34,13 @@ test: setup
 # Every FEM test on current DOLFINx as well (what make test did before the compat subset).
 test-fem-current: setup
 	$(VENV_DOLFINX_NEW)/bin/python -m pytest -q -n $(WORKERS) --dist worksteal -m fem
+
+# The command-line fuzzer (tests/test_fuzz.py) with a long budget: new random examples each time, larger
+# scenes solved. make test runs it too, with 200 fixed examples. FUZZ_EXAMPLES=20000 make fuzz for longer.
+FUZZ_EXAMPLES ?= 5000
+fuzz: setup
+	FEM_ROD_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) FEM_ROD_FUZZ_SOLVE_COST=40000 $(PY) -m pytest -q -p no:cacheprovider \
+		tests/test_fuzz.py --hypothesis-show-statistics
 
 test-fast: setup
 	$(PY) -m pytest -q -n $(WORKERS) --dist worksteal -m "not slow"; status=$$?; [ $$status -eq 0 ] || [ $$status -eq 5 ]

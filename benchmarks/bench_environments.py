@@ -9,6 +9,27 @@ FEM ≤ 3× flat, and flat in the peg count (the cKDTree index: only the pegs ne
 evaluated). The first run of each scene (not timed) compiles the kernels and forms.
 
 Run: ``python benchmarks/bench_environments.py [--solvers box fem] [--periods 4] [--repeats 3]``.
+
+The peg-count table (issue 24: resources bounded in total), ``--peg-table``: the box solver on
+peg_array with about 1e1 … 1e6 pegs (and flat ground), each one ``fem-rod run --json`` in its own
+process, run once untimed (numba's cache) and then measured: the run's wall time per period (its
+``wall_time_s``, set-up included), the process's peak resident memory (``ru_maxrss`` of the child)
+and the resource estimate of :mod:`fem_rod.validation.resources` beside it. Measured (box, N = 50,
+dt = T/50, 20 periods, one run each, the shared 2-core machine at a load of 2–3, 2026-12-25)::
+
+    pegs        s/period  peak MB  estimate MB  stride     touched
+    flat          0.094     147       313       -0.6984        -
+    12            0.161     160       313       -0.6965        12
+    118           0.168     160       313       -0.7346        56
+    1028          0.163     162       314       -0.7463        89
+    10066         0.162     168       319       -0.7463        89
+    100416        0.173     219       374       -0.7463        89
+    953520        0.304     753       886       -0.7463        89
+
+The time per period is flat from 12 to 10⁵ pegs; at 10⁶ the set-up (expanding the lattice, the
+k-d tree, the overlap and penetration checks, about 2 s) shows in 20 periods. The peak stays
+under the estimate, and under the 2 GB budget at 10⁶ pegs (``--peg-periods 20``).
+``python benchmarks/bench_environments.py --peg-table [--peg-periods 20]``.
 """
 from __future__ import annotations
 
@@ -25,6 +46,8 @@ from fem_rod.simulation import simulate
 
 SCENES = Path(__file__).resolve().parents[1] / "demos" / "scenes"
 PEG_COUNTS = (10, 100, 1000, 10000)
+PEG_TABLE_COUNTS = (10, 100, 1000, 10_000, 100_000, 950_000)
+CLI = "import sys; from fem_rod.cli import main; sys.exit(main())"
 
 
 def peg_scene(count: int) -> dict:
@@ -69,12 +92,72 @@ def time_per_period(source, solver: str, periods: float, repeats: int):
     return statistics.median(times), gait.stride, pegs, ""
 
 
+def peg_table(periods: float) -> None:
+    """The peg-count table of the module docstring, each row in a fresh interpreter (its own peak)."""
+    import subprocess
+    import sys
+    import tempfile
+
+    import tomli_w
+
+    from fem_rod.validation.resources import BASE_BYTES, memory_estimate
+
+    print(f"box solver, {periods:g} periods a run, one process a row")
+    print(f"{'pegs':10s} {'s/period':>9s} {'peak MB':>8s} {'estimate MB':>12s} {'stride':>9s} {'touched':>8s}")
+    rows = [("flat", SCENES / "nominal.toml")] + [(count, peg_scene(count)) for count in PEG_TABLE_COUNTS]
+    with tempfile.TemporaryDirectory() as folder:
+        for label, source in rows:
+            if isinstance(source, dict):
+                path = Path(folder) / f"{source['name']}.toml"
+                path.write_text(tomli_w.dumps(source))
+            else:
+                path = source
+            # one untimed run first (numba's cache); then the measured one, in a process of its own
+            subprocess.run([sys.executable, "-c", CLI, "run", str(path), "--set", "periods=0.2"],
+                           capture_output=True, check=False)
+            data, peak = _measured_row(path, periods)
+            scene = load_scene(path, [f"periods={periods!r}"])
+            estimate = (BASE_BYTES + sum(memory_estimate(scene).values())) / 1e6
+            obstacles = data.get("obstacles") or {}
+            pegs = obstacles.get("count", label)
+            print(f"{pegs!s:10s} {data['wall_time_s'] / periods:9.3f} {peak:8.0f} {estimate:12.0f} "
+                  f"{data['stride']:+9.4f} {obstacles.get('touched', '-')!s:>8s}")
+
+
+def _measured_row(path: Path, periods: float) -> tuple[dict, float]:
+    """One measured run in a fresh child (``fork`` of a small launcher, so ``ru_maxrss`` is that run's)."""
+    import json
+    import os
+    import sys
+
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:   # the child: becomes the run
+        os.close(read)
+        os.dup2(write, 1)
+        os.execv(sys.executable, [sys.executable, "-c", CLI, "run", str(path), "--set", f"periods={periods!r}",
+                                  "--json"])
+    os.close(write)
+    with os.fdopen(read) as stream:
+        out = stream.read()
+    _, status, usage = os.wait4(pid, 0)
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise SystemExit(f"{path}: exit {os.waitstatus_to_exitcode(status)}")
+    return json.loads(out), usage.ru_maxrss / 1024.0
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--solvers", nargs="+", default=["box", "fem"], choices=["box", "fem"])
     parser.add_argument("--periods", type=float, default=4.0)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--peg-table", action="store_true", help="the peg-count table: time and peak memory, "
+                                                                 "1e1 … 1e6 pegs (box)")
+    parser.add_argument("--peg-periods", type=float, default=20.0, help="periods a run of the peg-count table")
     args = parser.parse_args()
+    if args.peg_table:
+        peg_table(args.peg_periods)
+        return
     print(f"wall time per period, median of {args.repeats} runs of {args.periods:g} periods each")
     print(f"{'scene':18s} {'pegs':>6s} " + " ".join(f"{s + ' [ms]':>10s} {'x flat':>7s} {'stride':>9s}"
                                                     for s in args.solvers))

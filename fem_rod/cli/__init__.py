@@ -24,6 +24,18 @@ from fem_rod.cli.common import EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, EXIT_INTERRU
 SUBCOMMANDS = ["fem_rod.cli.run", "fem_rod.cli.describe", "fem_rod.cli.sweep", "fem_rod.cli.animate", "fem_rod.cli.convergence",
                "fem_rod.cli.warm", "fem_rod.cli.demo", "fem_rod.cli.reproduce", "fem_rod.cli.optimize"]
 DEBUG_HELP = "show Python tracebacks of errors (for bug reports)"
+MEMORY_HELP = ("the memory budget of a run, GB (default 2): a scene whose estimate (obstacles, samples, reports) "
+               "exceeds it is refused before the solve")
+OUTPUT_HELP = "the output budget of a run, GB (default 10): the ParaView series of --vtk"
+
+
+def _add_budget_options(parser, default) -> None:
+    from fem_rod.cli.options import number
+
+    parser.add_argument("--max-memory", type=number(float, gt=0, le=1e6), metavar="GB", default=default,
+                        help=MEMORY_HELP)
+    parser.add_argument("--max-output", type=number(float, gt=0, le=1e6), metavar="GB", default=default,
+                        help=OUTPUT_HELP)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -32,11 +44,13 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="exit codes: 0 done, 2 bad input (nothing run), 3 the run did not finish (solver failed or results "
                "could not be written; what was computed is kept), 130 interrupted, 1 internal error (a bug)")
     parser.add_argument("--debug", action="store_true", help=DEBUG_HELP)
+    _add_budget_options(parser, None)
     sub = parser.add_subparsers(dest="command", required=True)
     for name in SUBCOMMANDS:
         importlib.import_module(name).register(sub)
     for subparser in sub.choices.values():   # also accepted after the subcommand
         subparser.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=DEBUG_HELP)
+        _add_budget_options(subparser, argparse.SUPPRESS)
     return parser
 
 
@@ -72,9 +86,11 @@ def _main(argv: list[str] | None) -> int:
     debug = getattr(args, "debug", False)
     from fem_rod.io.files import InputFileError
     from fem_rod.scene import SceneError
+    from fem_rod.validation.resources import limits
 
     try:
-        return args.handler(args)
+        with limits(memory_gb=getattr(args, "max_memory", None), output_gb=getattr(args, "max_output", None)):
+            return args.handler(args)
     except (SceneError, InputFileError) as exc:
         if debug:
             traceback.print_exc()

@@ -14,7 +14,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from fem_rod.cli.common import EXIT_INTERRUPTED, add_set_option, load_from_args
+from fem_rod.cli.common import EXIT_INTERRUPTED, EXIT_SOLVER_FAILED, add_set_option, load_from_args
 from fem_rod.cli.options import choice_list, head_time_problems, increasing_problems, level_problems, number, number_list
 from fem_rod.cli.options import path as path_option
 from fem_rod.scene.model import Run
@@ -105,4 +105,10 @@ def _convergence(args) -> int:
     (args.out / "convergence.json").write_text(json_text([asdict(row) for row in rows], indent=1))
     plot = work_precision(sequences, levels, args.out / "work_precision.png")
     print(f"table: {args.out / 'convergence.csv'}; plot: {plot}")
+    failed = [level for level in levels.values() if level.status != "completed"]
+    if failed:   # a level that failed leaves its sequences' errors and orders undefined: not done as asked
+        named = "; ".join(f"{lv.solver} {lv.scheme} N = {lv.N} dt = {lv.dt:.4g}" for lv in failed[:5])
+        print(f"fem-rod: {len(failed)} of {len(levels)} levels failed ({named}); their rows are kept in the table "
+              f"as failed", file=sys.stderr)
+        return EXIT_SOLVER_FAILED
     return 0

@@ -14,7 +14,8 @@ import importlib.util
 import sys
 from pathlib import Path
 
-from fem_rod.cli.common import EXIT_INTERRUPTED, EXIT_SOLVER_FAILED, add_set_option, load_from_args
+from fem_rod.cli.common import (EXIT_INTERRUPTED, EXIT_SOLVER_FAILED, add_set_option, flag_given, flags_needing,
+                                load_from_args)
 from fem_rod.cli.options import number
 from fem_rod.cli.options import path as path_option
 from fem_rod.scene.model import Run
@@ -40,10 +41,10 @@ def register(sub) -> None:
     run.add_argument("--overwrite", action="store_true",
                      help="with --out: delete another run's files in the folder first (only fem-rod's own files)")
     run.add_argument("--vtk", action="store_true", help="also write a ParaView time series to OUT/vtk/body.pvd")
-    run.add_argument("--vtk-every", type=number(int, ge=1, le=10 ** 7), default=1, metavar="K",
-                     help="write every K-th recorded sample (K >= 1)")
-    run.add_argument("--checkpoint-every", type=number(float, gt=0, le=1e7), default=30.0, metavar="SECONDS",
-                     help="with --out: save OUT/checkpoint.npz this often; a rerun continues from it")
+    run.add_argument("--vtk-every", type=number(int, ge=1, le=10 ** 7), metavar="K",
+                     help="with --vtk: write every K-th recorded sample (K >= 1; default 1)")
+    run.add_argument("--checkpoint-every", type=number(float, gt=0, le=1e7), metavar="SECONDS",
+                     help="with --out: save OUT/checkpoint.npz this often (default 30); a rerun continues from it")
     run.add_argument("--restart", action="store_true", help="with --out: ignore an existing checkpoint")
     run.add_argument("--json", action="store_true", help="print one JSON object on stdout (strict JSON: null, "
                                                          "never NaN)")
@@ -65,11 +66,17 @@ def _run(args) -> int:
     if args.solver == "fem" and importlib.util.find_spec("dolfinx") is None:
         problems.append(f"--solver fem needs DOLFINx, which this Python ({sys.executable}) does not have; "
                         "use --solver box, or the environment scripts/bootstrap.sh makes")
-    if args.vtk and args.out is None:
-        problems.append("--vtk needs --out DIR")
-    for flag in ("overwrite", "restart"):
-        if getattr(args, flag) and args.out is None:
-            problems.append(f"--{flag} needs --out DIR")
+    problems += flags_needing(args, "out", ("vtk", "overwrite", "restart", "checkpoint_every"),
+                              "the files go to that folder")
+    problems += flags_needing(args, "vtk", ("vtk_every",), "it thins the VTK series")
+    if scene.run.protocol == "steady":   # the shooting keeps no checkpoint and logs no steps
+        problems += [f"--{flag.replace('_', '-')} with the steady protocol: the limit cycle is searched without "
+                     f"checkpoints or a step log (use --protocol finite)"
+                     for flag in ("restart", "checkpoint_every", "log_steps") if flag_given(args, flag)]
+    if args.vtk:
+        from fem_rod.validation.resources import output_problems
+
+        problems += output_problems(scene, args.vtk_every or 1)
     if args.sensitivities is not None:
         problems += _sensitivity_problems(args, scene)
     if problems:
@@ -96,7 +103,7 @@ def _run_into(args, scene, checkpoint) -> int:
     progress = not args.quiet and not args.json and not args.log_steps
     try:
         measured = measure_run(scene, args.solver, progress=progress, log_steps=args.log_steps,
-                               checkpoint=checkpoint, checkpoint_interval_s=args.checkpoint_every)
+                               checkpoint=checkpoint, checkpoint_interval_s=args.checkpoint_every or 30.0)
     except RunInterrupted as stop:
         where = (f"the run is saved in {stop.checkpoint}; run the same command again to resume" if stop.checkpoint
                  else "nothing was saved" + ("" if args.out else " (give --out DIR to make a run resumable)"))
@@ -155,6 +162,7 @@ def _sensitivity_problems(args, scene) -> list[str]:
 
 def _add_sensitivities(args, scene, measured) -> str | None:
     """Put the ``sensitivities`` object into the summary; the reason when they could not be computed."""
+    from fem_rod.solvers.base import StepFailure
     from fem_rod.studies.sensitivity import SensitivityError, cycle_sensitivities
 
     data = measured.data
@@ -163,7 +171,7 @@ def _add_sensitivities(args, scene, measured) -> str | None:
         return "the limit cycle did not converge"
     try:
         sensitivities = cycle_sensitivities(scene, _sensitivity_names(args), args.solver, steady=measured.steady)
-    except SensitivityError as exc:
+    except (SensitivityError, StepFailure) as exc:   # a failed solve of the linearisation: exit 3, named
         return str(exc)
     data["sensitivities"] = sensitivities.to_dict()
     data["sensitivity_cycle_residual"] = sensitivities.cycle_residual
@@ -198,7 +206,7 @@ def _write_outputs(args, scene, measured) -> str | None:
 
             target = out / "vtk"
             clear_run_files([target] if target.is_dir() else [])   # no frames of an earlier series left over
-            data["vtk"] = str(write_pvd(target, result.trajectory, scene, every=args.vtk_every))
+            data["vtk"] = str(write_pvd(target, result.trajectory, scene, every=args.vtk_every or 1))
         data["out"] = str(out)
         return None
     except OSError as exc:

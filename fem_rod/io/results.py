@@ -128,7 +128,7 @@ def _load_archive(path: Path, required: tuple[str, ...] = REQUIRED_FIELDS):
             raise fail(f"damaged result file: field {name!r} has shape {values.shape} ({values.dtype}), "
                        f"expected {expected} floats")
         if not np.all(np.isfinite(values)):   # a run never records one; nothing can be drawn or measured from it
-            sample = int(np.flatnonzero(~np.isfinite(values.reshape(t.size, -1)).any(axis=1))[0])
+            sample = int(np.flatnonzero((~np.isfinite(values.reshape(t.size, -1))).any(axis=1))[0])
             raise fail(f"damaged result file: field {name} has NaN or infinite values (first at sample {sample}, "
                        f"t = {t[sample]:.6g}); allowed: finite values")
     return meta, t, s, fields

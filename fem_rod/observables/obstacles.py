@@ -54,10 +54,10 @@ def obstacle_contacts(scene, trajectory, at_cells: bool = False, limit: int = 20
     t_weights = _trapezoid_weights(t)
     duration = float(t[-1] - t[0]) if t.size > 1 else 0.0
     r, V, eps = trajectory["r"], trajectory["V"], trajectory["eps"]
-    total = np.zeros((t.size, n_obstacles))
-    normal = np.zeros((t.size, n_obstacles))
-    friction = np.zeros((t.size, n_obstacles))
-    touching = np.zeros((t.size, n_obstacles), dtype=bool)
+    # Per sample, only the obstacles in contact range (a few near the body): the cost and the memory are
+    # those of the pairs and of the obstacles touched, never of every peg (10⁶ pegs, thousands of samples).
+    rows, ids, parts_total, parts_normal, parts_friction, near = [], [], [], [], [], []
+    any_contact = np.zeros(t.size, dtype=bool)
     for i in range(t.size):
         if at_cells:
             points, velocities, stretch = cell_means(r[i], V[i], 1.0 + eps[i])
@@ -68,15 +68,41 @@ def obstacle_contacts(scene, trajectory, at_cells: bool = False, limit: int = 20
         if pairs.nodes.size == 0:
             continue
         weight = weights[pairs.nodes][:, None]
-        for name, parts, out in (("total", pairs.total, total), ("normal", pairs.normal_force, normal),
-                                 ("friction", pairs.friction, friction)):
-            vectors = np.zeros((n_obstacles, 3))
-            np.add.at(vectors, pairs.obstacles, weight * parts)
-            out[i] = np.linalg.norm(vectors, axis=1)
-        touching[i, np.unique(pairs.obstacles[pairs.gap < TOUCH * law[L_SMOOTHING]])] = True
-    any_contact = touching.any(axis=1)
-    touched = np.flatnonzero(touching.any(axis=0))
-    order = touched[np.argsort(-total[:, touched].max(axis=0), kind="stable")][:limit]
+        present, slot = np.unique(pairs.obstacles, return_inverse=True)
+        sums = []
+        for parts in (pairs.total, pairs.normal_force, pairs.friction):
+            vectors = np.zeros((present.size, 3))
+            np.add.at(vectors, slot, weight * parts)
+            sums.append(np.linalg.norm(vectors, axis=1))
+        touching = np.zeros(present.size, dtype=bool)
+        touching[slot[pairs.gap < TOUCH * law[L_SMOOTHING]]] = True
+        any_contact[i] = touching.any()
+        rows.append(np.full(present.size, i))
+        ids.append(present)
+        parts_total.append(sums[0])
+        parts_normal.append(sums[1])
+        parts_friction.append(sums[2])
+        near.append(touching)
+    if ids:
+        rows, ids, near = np.concatenate(rows), np.concatenate(ids), np.concatenate(near)
+        parts_total, parts_normal, parts_friction = (np.concatenate(parts_total), np.concatenate(parts_normal),
+                                                     np.concatenate(parts_friction))
+    else:
+        rows = ids = np.zeros(0, dtype=np.int64)
+        near = np.zeros(0, dtype=bool)
+        parts_total = parts_normal = parts_friction = np.zeros(0)
+    touched = np.unique(ids[near])
+    # (samples × touched obstacles) tables: the touched are few
+    column = np.minimum(np.searchsorted(touched, ids), max(touched.size - 1, 0))
+    keep = touched[column] == ids if touched.size else np.zeros(ids.size, dtype=bool)
+    total = np.zeros((t.size, touched.size))
+    normal = np.zeros((t.size, touched.size))
+    friction = np.zeros((t.size, touched.size))
+    touching = np.zeros((t.size, touched.size), dtype=bool)
+    for out, values in ((total, parts_total), (normal, parts_normal), (friction, parts_friction),
+                        (touching, near)):
+        out[rows[keep], column[keep]] = values[keep]
+    order = np.argsort(-total.max(axis=0), kind="stable")[:limit] if touched.size else np.zeros(0, dtype=int)
 
     def mean(values: np.ndarray) -> float:
         return float(values @ t_weights / duration) if duration > 0 else float(values.mean())
@@ -86,14 +112,14 @@ def obstacle_contacts(scene, trajectory, at_cells: bool = False, limit: int = 20
         "touched": int(touched.size),
         "fraction_in_contact": mean(any_contact.astype(float)),
         "contacts": [{
-            "obstacle": obstacle_set.name(int(j)),
-            "index": int(j),
-            "time_in_contact": float(touching[:, j].astype(float) @ t_weights),
-            "mean_force": mean(total[:, j]),
-            "peak_force": float(total[:, j].max()),
-            "mean_normal_force": mean(normal[:, j]),
-            "peak_normal_force": float(normal[:, j].max()),
-            "mean_friction_force": mean(friction[:, j]),
-            "peak_friction_force": float(friction[:, j].max()),
-        } for j in order],
+            "obstacle": obstacle_set.name(int(touched[k])),
+            "index": int(touched[k]),
+            "time_in_contact": float(touching[:, k].astype(float) @ t_weights),
+            "mean_force": mean(total[:, k]),
+            "peak_force": float(total[:, k].max()),
+            "mean_normal_force": mean(normal[:, k]),
+            "peak_normal_force": float(normal[:, k].max()),
+            "mean_friction_force": mean(friction[:, k]),
+            "peak_friction_force": float(friction[:, k].max()),
+        } for k in order],
     }

@@ -267,7 +267,9 @@ def friction_program(friction_map, name: str, background: float):
         table = friction_map.grid.table(name)
         if table is None:
             return None
-        return F.spline_program(np.asarray(friction_map.grid.x), np.asarray(friction_map.grid.y), np.asarray(table))
+        # monotone: friction stays within the table's bounds, never below 0 (docs/environment.md §3.2)
+        return F.monotone_spline_program(np.asarray(friction_map.grid.x), np.asarray(friction_map.grid.y),
+                                         np.asarray(table))
     edge = friction_map.edge
     if friction_map.stripes is not None:
         stripes = friction_map.stripes

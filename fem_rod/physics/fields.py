@@ -17,10 +17,12 @@ Kinds (the first entry of a program):
 * ``SUM``: ``[2, base, n, (kind, p1 … p5) × n]``: ``base + Σ`` components ``SINE``
   (amplitude A, kx, ky, phase: ``A sin(k·x + phase)``), ``BUMP`` (A, cx, cy, width σ:
   ``A exp(-|x - c|²/(2σ²))``), ``PLANE`` (sx, sy: ``sx x + sy y``);
-* ``SPLINE``: ``[3, n_tx, n_ty, x_lo, x_hi, y_lo, y_hi, tx…, ty…, c…]``: the bicubic
-  interpolating spline of a table (scipy's ``RectBivariateSpline`` knots and
-  coefficients), evaluated by de Boor's recursion; outside ``[x_lo, x_hi] × [y_lo, y_hi]``
-  the edge values hold.
+* ``SPLINE``: ``[3, n_tx, n_ty, x_lo, x_hi, y_lo, y_hi, tx…, ty…, c…]``: a tensor-product
+  cubic B-spline (knots and coefficients), evaluated by de Boor's recursion; outside
+  ``[x_lo, x_hi] × [y_lo, y_hi]`` the edge values hold. Two tables make one:
+  :func:`spline_program` the bicubic interpolating spline (scipy's ``RectBivariateSpline``,
+  C², which overshoots at a step of the data), :func:`monotone_spline_program` the
+  tensor-product monotone cubic (C¹, never outside the data's bounds; friction tables).
 """
 from __future__ import annotations
 
@@ -239,5 +241,45 @@ def spline_program(x: np.ndarray, y: np.ndarray, table: np.ndarray) -> list[floa
     x, y, table = np.asarray(x, float), np.asarray(y, float), np.asarray(table, float)
     spline = RectBivariateSpline(x, y, table.T, kx=3, ky=3, s=0)
     tx, ty, coefficients = spline.tck
+    return _spline_entries(x, y, tx, ty, coefficients)
+
+
+def _spline_entries(x, y, tx, ty, coefficients) -> list[float]:
     return ([float(SPLINE), float(tx.size), float(ty.size), x[0], x[-1], y[0], y[-1]]
-            + list(map(float, tx)) + list(map(float, ty)) + list(map(float, coefficients)))
+            + list(map(float, tx)) + list(map(float, ty)) + list(map(float, np.ravel(coefficients))))
+
+
+def _monotone_control_points(x: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The B-spline coefficients (2n along axis 0) of the monotone cubic through ``values`` (n, ...) at
+    ``x``: scipy's ``PchipInterpolator`` (Fritsch–Carlson slopes d_i, 0 at a local extremum, at most 3
+    times the neighbouring secants), written on double interior knots. On [x_i, x_{i+1}] of width h
+    the control points are y_i, y_i + h d_i/3, y_{i+1} - h d_{i+1}/3, y_{i+1}; with those slopes
+    each lies between y_i and y_{i+1}, so the curve does too (the convex hull of its control points)."""
+    from scipy.interpolate import PchipInterpolator
+
+    slopes = PchipInterpolator(x, values, axis=0).derivative()(x)
+    h = np.diff(x).reshape((-1,) + (1,) * (values.ndim - 1))
+    points = np.empty((2 * x.size,) + values.shape[1:])
+    points[0], points[-1] = values[0], values[-1]
+    points[1:-1:2] = values[:-1] + h * slopes[:-1] / 3.0
+    points[2:-1:2] = values[1:] - h * slopes[1:] / 3.0
+    return points
+
+
+def monotone_knots(x: np.ndarray) -> np.ndarray:
+    """Cubic knots of a C¹ spline with breakpoints ``x``: the ends four times, the interior twice."""
+    return np.concatenate([[x[0]] * 4, np.repeat(x[1:-1], 2), [x[-1]] * 4])
+
+
+def monotone_spline_program(x: np.ndarray, y: np.ndarray, table: np.ndarray) -> list[float]:
+    """The tensor-product monotone cubic through ``table[j, i]`` at ``(x_i, y_j)`` (axes strictly increasing).
+
+    Monotone along each grid line where the data are, C¹, and its values never leave the data's
+    range (nor, in each grid cell, the range of the control points next to it): friction that the
+    data keep at or above 0 stays there (the bicubic spline dips to -10.8 next to a step 0 → 100).
+    Built as the 1D monotone cubic along x of every row, then along y of every column of those
+    coefficients (:func:`_monotone_control_points`), both passes convex combinations of the data."""
+    x, y, table = np.asarray(x, float), np.asarray(y, float), np.asarray(table, float)
+    along_x = _monotone_control_points(x, table.T)           # (2 nx, ny)
+    coefficients = _monotone_control_points(y, along_x.T).T   # (2 nx, 2 ny)
+    return _spline_entries(x, y, monotone_knots(x), monotone_knots(y), coefficients)

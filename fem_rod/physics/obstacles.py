@@ -60,7 +60,7 @@ def gap_and_normal(rx, ry, rz, record, rod_radius):
     if record[R_KIND] == PEG:
         dx = rx - record[R_X]
         dy = ry - record[R_Y]
-        rho = np.sqrt(dx * dx + dy * dy)
+        rho = np.sqrt(dx * dx + dy * dy + 1e-300)   # an axis point on the peg's axis: no division by zero
         return rho - record[R_RADIUS] - rod_radius, dx / rho, dy / rho, 0.0 * rho
     nx, ny, nz = record[R_NX], record[R_NY], record[R_NZ]
     distance = nx * (rx - record[R_X]) + ny * (ry - record[R_Y]) + nz * (rz - record[R_Z])
@@ -356,6 +356,10 @@ class ObstacleIndex:
 
     ``reach`` of a query is how far beyond the obstacle's surface a point may be and still be
     returned (the tube's radius, the contact range and whatever the point may move).
+
+    The pegs are indexed in classes of radius within a factor 2 (``⌊log2 R⌋``), one tree each, and
+    each class is asked with its own largest radius: one peg of radius 500 beside 10⁶ pegs of radius
+    0.04 does not make every query reach 500 L and return every peg.
     """
 
     def __init__(self, obstacle_set: ObstacleSet):
@@ -365,9 +369,17 @@ class ObstacleIndex:
         self.records = np.ascontiguousarray(obstacle_set.records)
         self.n_pegs = obstacle_set.n_pegs
         self.walls = np.arange(self.n_pegs, len(self.records))
-        self.tree = cKDTree(obstacle_set.centres) if self.n_pegs else None
         self.max_radius = obstacle_set.max_peg_radius
-        self._nearest = 4   # pegs :meth:`summed_force` asks the tree for (doubled when a point has more)
+        self.classes = []   # (peg indices, their tree, their largest radius), largest radii first
+        if self.n_pegs:
+            radii = self.records[:self.n_pegs, R_RADIUS]
+            kinds = np.floor(np.log2(radii)).astype(np.int64)
+            for kind in np.unique(kinds)[::-1]:
+                members = np.flatnonzero(kinds == kind) if np.any(kinds != kind) else np.arange(self.n_pegs)
+                self.classes.append((members, cKDTree(self.records[members, R_X:R_Y + 1]),
+                                     float(radii[members].max())))
+        self.tree = self.classes[0][1] if len(self.classes) == 1 else None   # one class: its tree
+        self._nearest = [4] * len(self.classes)   # pegs summed_force asks each tree for (doubled when short)
 
     def candidates_csr(self, points: np.ndarray, reach) -> tuple[np.ndarray, np.ndarray]:
         """For each point (M, ≥2), the pegs whose surface is within ``reach`` (scalar or (M,)), nearest first,
@@ -376,13 +388,17 @@ class ObstacleIndex:
         m = points.shape[0]
         reach = np.broadcast_to(np.asarray(reach, dtype=float), (m,))
         n_walls = self.walls.size
-        if self.tree is None:
+        if not self.classes:
             offsets = np.arange(m + 1, dtype=np.int64) * n_walls
             return offsets, np.tile(self.walls, m).astype(np.int64)
-        lists = self.tree.query_ball_point(points[:, :2], reach + self.max_radius, return_sorted=False)
-        counts = np.fromiter((len(c) for c in lists), dtype=np.int64, count=m)
-        owner = np.repeat(np.arange(m), counts)
-        pegs = np.fromiter((j for c in lists for j in c), dtype=np.int64, count=int(counts.sum()))
+        owners, found = [], []
+        for members, tree, largest in self.classes:
+            lists = tree.query_ball_point(points[:, :2], reach + largest, return_sorted=False)
+            counts = np.fromiter((len(c) for c in lists), dtype=np.int64, count=m)
+            owners.append(np.repeat(np.arange(m), counts))
+            found.append(members[np.fromiter((j for c in lists for j in c), dtype=np.int64,
+                                             count=int(counts.sum()))])
+        owner, pegs = np.concatenate(owners), np.concatenate(found)
         distance = np.hypot(self.records[pegs, R_X] - points[owner, 0], self.records[pegs, R_Y] - points[owner, 1]) \
             - self.records[pegs, R_RADIUS]
         keep = distance <= reach[owner]
@@ -402,18 +418,21 @@ class ObstacleIndex:
 
     def summed_force(self, law: np.ndarray, r: np.ndarray, V: np.ndarray) -> np.ndarray:
         """Σ_j F_o,j per stretched length at each point (r, V (M, 3)): the law (:func:`contact_force`) of the
-        pegs in contact range (the tree's nearest within a + g_cut of their surface) and of every wall."""
+        pegs in contact range (each class's tree's nearest within a + g_cut of their surface) and of every wall."""
         m = r.shape[0]
-        pegs = np.full((m, 1), self.n_pegs, dtype=np.int64)
-        if self.tree is not None and m:
-            bound = (law[L_RADIUS] + contact_range(law) + self.max_radius) * (1.0 + 1e-9)
-            k = min(self._nearest, self.n_pegs)
+        columns = [np.full((m, 1), self.n_pegs, dtype=np.int64)]
+        for c, (members, tree, largest) in enumerate(self.classes if m else []):
+            bound = (law[L_RADIUS] + contact_range(law) + largest) * (1.0 + 1e-9)
+            size = members.size
+            k = min(self._nearest[c], size)
             while True:
-                _, pegs = self.tree.query(r[:, :2], k=k, distance_upper_bound=bound)
-                pegs = pegs.reshape(m, k)
-                if k == self.n_pegs or np.all(pegs[:, -1] == self.n_pegs):   # a free last slot: none left out
+                _, local = tree.query(r[:, :2], k=k, distance_upper_bound=bound)
+                local = local.reshape(m, k)
+                if k == size or np.all(local[:, -1] == size):   # a free last slot: none left out
                     break
-                k = self._nearest = min(2 * k, self.n_pegs)
+                k = self._nearest[c] = min(2 * k, size)
+            columns.append(np.where(local == size, self.n_pegs, members[np.minimum(local, size - 1)]))
+        pegs = np.concatenate(columns, axis=1)
         force = np.zeros((m, 3))
         summed_forces_at(np.ascontiguousarray(r, dtype=float), np.ascontiguousarray(V, dtype=float), self.records,
                          np.ascontiguousarray(pegs), self.n_pegs, law, force)
@@ -477,9 +496,10 @@ def cells_to_nodes(cells: np.ndarray) -> np.ndarray:
     return nodes
 
 
-def gaps_near(obstacle_set: ObstacleSet, points: np.ndarray, rod_radius: float, reach: float):
-    """(node, obstacle, gap) of every pair whose gap is below ``reach``."""
-    index = ObstacleIndex(obstacle_set)
+def gaps_near(obstacles: "ObstacleSet | ObstacleIndex", points: np.ndarray, rod_radius: float, reach: float):
+    """(node, obstacle, gap) of every pair whose gap is below ``reach`` (an index is used as it is; a set is
+    indexed first)."""
+    index = obstacles if isinstance(obstacles, ObstacleIndex) else ObstacleIndex(obstacles)
     nodes, obstacles = index.pairs(points, rod_radius + reach)
     gaps, _ = pair_gaps(index.records[obstacles], _as3(points)[nodes], rod_radius)
     keep = gaps < reach

@@ -206,7 +206,7 @@ class Stripes(StrictModel):
 
 
 class Grid(StrictModel):
-    """A rectilinear table ``[y_j][x_i]`` (rows along y), interpolated by the bicubic spline."""
+    """A rectilinear table ``[y_j][x_i]`` (rows along y): friction by the monotone cubic, heights by the bicubic spline."""
 
     x: list[float] = Field(description="grid x coordinates, strictly increasing, at least 4, L",
                            json_schema_extra={"unit": "m"})

@@ -14,19 +14,26 @@ from fem_rod.validation.actuation import actuation_problems
 from fem_rod.validation.combinations import combination_problems
 from fem_rod.validation.environment import environment_problems
 from fem_rod.validation.resolution import resolution_problems
+from fem_rod.validation.resources import memory_limit_gb, resource_problems
 
-_VALID: dict[tuple[int, str], Scene] = {}   # scenes found valid, by identity and content (a run checks twice)
+_VALID: dict[tuple[int, str, float], Scene] = {}   # scenes found valid, by identity and content (a run checks twice)
 
 
 def scene_problems(scene: Scene) -> list[str]:
-    """Every fault of ``scene`` that no solver can get past: one line each, naming the field."""
+    """Every fault of ``scene`` that no solver can get past: one line each, naming the field.
+
+    The resource estimate comes first (:mod:`fem_rod.validation.resources`): a scene over the budget
+    is refused on its numbers alone, before the checks that expand its obstacles."""
+    over_budget = resource_problems(scene)
+    if over_budget:
+        return over_budget
     return (resolution_problems(scene) + actuation_problems(scene) + combination_problems(scene)
             + environment_problems(scene))
 
 
 def validate(scene: Scene, source: str = "scene") -> Scene:
     """``scene`` itself if it is valid, else :class:`~fem_rod.scene.errors.SceneError` listing every fault."""
-    key = (id(scene), scene.model_dump_json())
+    key = (id(scene), scene.model_dump_json(), memory_limit_gb())
     if _VALID.get(key) is scene:
         return scene
     problems = scene_problems(scene)
@@ -38,4 +45,4 @@ def validate(scene: Scene, source: str = "scene") -> Scene:
     return scene
 
 
-__all__ = ["validate", "scene_problems"]
+__all__ = ["validate", "scene_problems", "resource_problems"]

@@ -8,27 +8,61 @@ import numpy as np
 
 from fem_rod.constants import R_NX, R_NZ, R_RADIUS, R_X, R_Y
 from fem_rod.physics.initial import initial_positions
-from fem_rod.physics.obstacle_set import ObstacleSet, expand
-from fem_rod.physics.obstacles import gaps_near
+from fem_rod.physics.obstacle_set import ObstacleSet
+from fem_rod.physics.obstacles import ObstacleIndex, gaps_near, obstacle_index
 
 
-def overlap_problems(obstacle_set: ObstacleSet) -> list[str]:
+def overlapping_pegs(index: ObstacleIndex, limit: int = 5) -> list[tuple[int, int]]:
+    """Up to ``limit`` pairs ``(i, j)``, ``i < j``, of pegs whose discs overlap (centre distance < R_i + R_j).
+
+    Linear in the number of pegs whatever their radii, on the index's classes of radius within a
+    factor 2 (:class:`~fem_rod.physics.obstacles.ObstacleIndex`). Within a class a disjoint disc has
+    a bounded number of neighbours within twice the class's largest radius (``query_pairs``); between
+    two classes each disc of the larger class asks the smaller class's tree for the centres within its
+    own radius plus that class's largest (the candidates not overlapping lie in a ring of that width).
+    One peg of radius 500 beside a lattice of 10⁶ small pegs costs one query, not 10¹² pairs."""
+    records = index.records
+    centres, radii = records[:index.n_pegs, R_X:R_Y + 1], records[:index.n_pegs, R_RADIUS]
+    found: set[tuple[int, int]] = set()
+
+    def check(i: np.ndarray, j: np.ndarray) -> bool:
+        overlap = np.hypot(*(centres[i] - centres[j]).T) < radii[i] + radii[j]
+        for a, b in zip(i[overlap], j[overlap]):
+            found.add((int(min(a, b)), int(max(a, b))))
+            if len(found) >= limit:
+                return True
+        return False
+
+    for c, (big, tree, largest) in enumerate(index.classes):
+        pairs = tree.query_pairs(2.0 * largest, output_type="ndarray")
+        if pairs.size and check(big[pairs[:, 0]], big[pairs[:, 1]]):
+            return sorted(found)
+        for small, small_tree, reach in index.classes[c + 1:]:
+            for start in range(0, big.size, 65536):   # bounded memory for the lists of neighbours
+                block = big[start:start + 65536]
+                lists = small_tree.query_ball_point(centres[block], radii[block] + reach)
+                counts = np.fromiter((len(item) for item in lists), dtype=np.int64, count=block.size)
+                if not counts.any():
+                    continue
+                near = np.fromiter((k for item in lists for k in item), dtype=np.int64, count=int(counts.sum()))
+                if check(np.repeat(block, counts), small[near]):
+                    return sorted(found)
+    return sorted(found)
+
+
+def overlap_problems(obstacles: ObstacleSet | ObstacleIndex) -> list[str]:
     """Pegs whose discs overlap each other, or that reach behind a wall (at most 5 reported)."""
-    from scipy.spatial import cKDTree
-
+    index = obstacles if isinstance(obstacles, ObstacleIndex) else ObstacleIndex(obstacles)
+    obstacle_set = index.set
     problems = []
     pegs = obstacle_set.records[:obstacle_set.n_pegs]
-    if len(pegs) > 1:
-        tree = cKDTree(pegs[:, R_X:R_Y + 1])
-        largest = pegs[:, R_RADIUS].max()
-        for i, j in sorted(tree.query_pairs(2.0 * largest)):
-            distance = float(np.hypot(*(pegs[i, R_X:R_Y + 1] - pegs[j, R_X:R_Y + 1])))
-            if distance < pegs[i, R_RADIUS] + pegs[j, R_RADIUS]:
-                problems.append(f"{obstacle_set.name(i)} and {obstacle_set.name(j)} overlap "
-                                f"(centres {distance:.4g} apart, radii {pegs[i, R_RADIUS]:g} + "
-                                f"{pegs[j, R_RADIUS]:g}): pegs must be disjoint")
-                if len(problems) >= 5:
-                    return problems
+    for i, j in overlapping_pegs(index):
+        distance = float(np.hypot(*(pegs[i, R_X:R_Y + 1] - pegs[j, R_X:R_Y + 1])))
+        problems.append(f"{obstacle_set.name(i)} and {obstacle_set.name(j)} overlap "
+                        f"(centres {distance:.4g} apart, radii {pegs[i, R_RADIUS]:g} + "
+                        f"{pegs[j, R_RADIUS]:g}): pegs must be disjoint")
+    if len(problems) >= 5:
+        return problems
     for w, wall in enumerate(obstacle_set.walls):
         wall_index = obstacle_set.n_pegs + w
         normal = wall[R_NX:R_NZ + 1]
@@ -43,11 +77,12 @@ def overlap_problems(obstacle_set: ObstacleSet) -> list[str]:
     return problems
 
 
-def penetration_problems(obstacle_set: ObstacleSet, positions: np.ndarray, s: np.ndarray, rod_radius: float,
+def penetration_problems(obstacles: ObstacleSet | ObstacleIndex, positions: np.ndarray, s: np.ndarray, rod_radius: float,
                          limit: int = 5) -> list[str]:
     """Nodes of the initial state whose tube penetrates an obstacle (gap < 0), obstacle and node named."""
     problems = []
-    nodes, obstacles, gaps = gaps_near(obstacle_set, positions, rod_radius, 0.0)
+    obstacle_set = obstacles.set if isinstance(obstacles, ObstacleIndex) else obstacles
+    nodes, obstacles, gaps = gaps_near(obstacles, positions, rod_radius, 0.0)
     order = np.argsort(gaps)
     for pair in order[gaps[order] < 0.0][:limit]:
         node, obstacle = int(nodes[pair]), int(obstacles[pair])
@@ -63,8 +98,8 @@ def obstacle_problems(scene) -> list[str]:
     obstacles = scene.obstacles
     if obstacles is None:
         return []
-    obstacle_set = expand(obstacles)
-    problems = [f"environment.obstacles: {p}" for p in overlap_problems(obstacle_set)]
+    built = obstacle_index(obstacles)   # built once per run: the solver and the report use the same
+    problems = [f"environment.obstacles: {p}" for p in overlap_problems(built)]
     if scene.dim == 2:
         for index, wall in enumerate(obstacles.walls):
             if len(wall.normal) == 3 and wall.normal[2] != 0.0:
@@ -72,5 +107,5 @@ def obstacle_problems(scene) -> list[str]:
                                 f"a wall normal in the x–y plane (nz = 0), got {wall.normal}")
     s = np.linspace(0.0, 1.0, scene.numerics.N)
     problems += [f"environment.obstacles: {p}" for p in
-                 penetration_problems(obstacle_set, initial_positions(scene, s), s, scene.body.radius)]
+                 penetration_problems(built, initial_positions(scene, s), s, scene.body.radius)]
     return problems

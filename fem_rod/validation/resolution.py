@@ -19,11 +19,9 @@ discrete wave stands still and the stride is zero (1.5e-4 box, 1e-15 FEM, agains
 against answers that are wrong, not accuracy targets: the convergence study
 (``fem-rod convergence``) says how fine a run must be for 1 %.
 
-Memory: the samples of a run are held in memory (:class:`fem_rod.trajectory.Recorder`,
-35 floats per node and sample); a run whose samples would take more than
-:func:`memory_budget` (half the machine's memory, at most 16 GB) is refused
-with the size and the ``numerics.output_every`` that fits, instead of failing
-with an out-of-memory error at the start (``--set dt=1e-9`` asks for 2e10 steps).
+Memory: the samples of a run are held in memory; :mod:`fem_rod.validation.resources` estimates
+them with the obstacles and the reports, against one budget (``--set dt=1e-9`` asks for 2e10
+steps: refused with the ``numerics.output_every`` that fits).
 
 Adaptive runs: ``numerics.dt`` (the first step) and ``numerics.dt_max`` obey the
 same floor; without ``dt_max`` the step is capped at ``min(4 dt, T/8)``
@@ -33,7 +31,6 @@ Messages quote the scene's own units (seconds for an SI scene).
 from __future__ import annotations
 
 import math
-import os
 from typing import Optional
 
 from fem_rod.scene.model import Scene
@@ -41,19 +38,6 @@ from fem_rod.scene.model import Scene
 MIN_STEPS_PER_PERIOD = 8
 MIN_SAMPLES_PER_PERIOD = 8
 MIN_CELLS_PER_WAVE = 3
-
-
-FLOATS_PER_NODE = 35         # the nodal fields of a sample (fem_rod.trajectory.SAMPLE_FIELDS)
-MAX_MEMORY_BYTES = 16 * 1024 ** 3
-
-
-def memory_budget() -> int:
-    """Bytes a run's recorded samples may take: half the physical memory, at most 16 GB."""
-    try:
-        physical = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        physical = 2 * MAX_MEMORY_BYTES
-    return min(MAX_MEMORY_BYTES, physical // 2)
 
 
 def forcing_period(scene: Scene) -> Optional[tuple[float, str]]:
@@ -113,16 +97,6 @@ def resolution_problems(scene: Scene) -> list[str]:
                 problems.append(f"{name} = {time(given)}: {role} gives {per_period:.3g} steps per {what} = "
                                 f"{time(period)}; at least {MIN_STEPS_PER_PERIOD} are needed "
                                 f"({name} <= {time(period / MIN_STEPS_PER_PERIOD)})")
-    if scene.run.mode != "static" and not numerics.adaptive:
-        samples = scene.n_steps // numerics.output_every + 2
-        size = samples * numerics.N * FLOATS_PER_NODE * 8
-        budget = memory_budget()
-        if size > budget:
-            every = math.ceil(size / budget) * numerics.output_every
-            problems.append(f"the run records {samples:.3g} samples of {numerics.N} nodes ({scene.n_steps:.3g} steps, "
-                            f"numerics.output_every = {numerics.output_every}): {size / 1024 ** 3:.3g} GB, more than "
-                            f"the {budget / 1024 ** 3:.3g} GB it may hold; raise numerics.output_every to {every} "
-                            f"or more, or shorten the run")
     if scene.actuation is not None and scene.run.mode != "static":
         n_w, cells = scene.actuation.max_waves, numerics.N - 1
         if cells / n_w < MIN_CELLS_PER_WAVE:

@@ -13,7 +13,7 @@ from typing import Optional
 import numpy as np
 
 from fem_rod.constants import PEG, R_KIND, R_NX, R_NZ, R_RADIUS, R_X, R_Y, R_Z
-from fem_rod.physics.obstacle_set import expand
+from fem_rod.physics.obstacles import obstacle_index
 
 
 def obstacle_mesh(scene, bounds: np.ndarray, height: float, resolution: int = 24):
@@ -23,14 +23,16 @@ def obstacle_mesh(scene, bounds: np.ndarray, height: float, resolution: int = 24
     obstacles = scene.obstacles
     if obstacles is None:
         return None
-    obstacle_set = expand(obstacles)
+    records = obstacle_index(obstacles).records   # the run's own (built once)
     (x0, y0), (x1, y1) = np.asarray(bounds, dtype=float)
+    x, y, radius = records[:, R_X], records[:, R_Y], records[:, R_RADIUS]
+    outside = (records[:, R_KIND] == PEG) & ((x + radius < x0) | (x - radius > x1) | (y + radius < y0)
+                                            | (y - radius > y1))
     parts = []
-    for j, record in enumerate(obstacle_set.records):
+    for j in np.flatnonzero(~outside):   # the pegs meeting the bounds and every wall: few, not 10⁶
+        record = records[j]
         if record[R_KIND] == PEG:
             x, y, radius = record[R_X], record[R_Y], record[R_RADIUS]
-            if x + radius < x0 or x - radius > x1 or y + radius < y0 or y - radius > y1:
-                continue
             mesh = pv.Cylinder(center=(x, y, 0.5 * height), direction=(0, 0, 1), radius=radius, height=height,
                                resolution=resolution, capping=True).triangulate()
         else:
