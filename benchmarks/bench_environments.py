@@ -15,20 +15,23 @@ peg_array with about 1e1 … 1e6 pegs (and flat ground), each one ``fem-rod run 
 process, run once untimed (numba's cache) and then measured: the run's wall time per period (its
 ``wall_time_s``, set-up included), the process's peak resident memory (``ru_maxrss`` of the child)
 and the resource estimate of :mod:`fem_rod.validation.resources` beside it. Measured (box, N = 50,
-dt = T/50, 20 periods, one run each, the shared 2-core machine at a load of 2–3, 2026-12-25)::
+dt = T/50, 20 periods, one run each, 2026-12-25, on the shared 2-core machine while a test process
+ran beside it: the times move by a factor of 2 between runs; an earlier run at a lower load gave
+0.040–0.050 s a period for 90 to 99 544 pegs, 0.063 flat)::
 
-    pegs        s/period  peak MB  estimate MB  stride     touched
-    flat          0.094     147       313       -0.6984        -
-    12            0.161     160       313       -0.6965        12
-    118           0.168     160       313       -0.7346        56
-    1028          0.163     162       314       -0.7463        89
-    10066         0.162     168       319       -0.7463        89
-    100416        0.173     219       374       -0.7463        89
-    953520        0.304     753       886       -0.7463        89
+    pegs        s/period  peak MB  estimate MB    stride  touched
+    flat           0.060      212          335   -0.6931        -
+    12             0.134      231          335   -0.6936        4
+    90             0.132      215          335   -0.6948       10
+    986            0.107      215          336   -0.7008       28
+    10044          0.121      217          341   -0.7454       80
+    99544          0.124      243          395   -0.7463       89
+    946128         0.124      462          906   -0.7463       89
 
-The time per period is flat from 12 to 10⁵ pegs; at 10⁶ the set-up (expanding the lattice, the
-k-d tree, the overlap and penetration checks, about 2 s) shows in 20 periods. The peak stays
-under the estimate, and under the 2 GB budget at 10⁶ pegs (``--peg-periods 20``).
+The time per period is flat in the peg count (the k-d tree: only the pegs near the body are
+evaluated); the set-up (expanding the lattice, the index, the overlap and penetration checks)
+is about 2 s at 10⁶ pegs. The peak stays under the estimate, and at 10⁶ pegs over 20 periods
+under the 2 GB budget (0.46 GB; the run JSON's obstacle report holds only the 89 pegs touched).
 ``python benchmarks/bench_environments.py --peg-table [--peg-periods 20]``.
 """
 from __future__ import annotations

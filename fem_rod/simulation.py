@@ -269,7 +269,7 @@ def _run_adaptive(rod: RodSolver, scene: Scene, recorder: Recorder, stats: RunSt
                               f"at t = {rod.time:.6g}", rod.time)
         before = rod.get_state()
         t_new = t_end if t_end - rod.time - dt <= 1e-12 * t_end else rod.time + dt
-        report = rod.try_step(t_new)
+        report = _try_step(rod, t_new, "t", rod.time)
         stats.record(report)
         if log_steps:
             print(_log_line("t", t_new, dt, report) + f"  change {report.error:.2e}", file=sys.stderr)
@@ -380,7 +380,7 @@ def advance(rod: RodSolver, t_start: float, t_end: float, halvings_left: int, st
 
     Raises :class:`StepFailure` when the step still fails after ``halvings_left`` halvings.
     """
-    report = rod.try_step(t_end)
+    report = _try_step(rod, t_end, variable, t_start)
     stats.record(report)
     if log_steps:
         print(_log_line(variable, t_end, t_end - t_start, report), file=sys.stderr)
@@ -395,6 +395,17 @@ def advance(rod: RodSolver, t_start: float, t_end: float, halvings_left: int, st
     t_mid = 0.5 * (t_start + t_end)
     advance(rod, t_start, t_mid, halvings_left - 1, stats, log_steps, variable)
     advance(rod, t_mid, t_end, halvings_left - 1, stats, log_steps, variable)
+
+
+def _try_step(rod: RodSolver, t_new: float, variable: str, t_start: float) -> StepReport:
+    """``rod.try_step(t_new)``; a division by zero or an overflow inside the solve is the scene's (values
+    beyond what the discrete equations hold), not a bug: a :class:`StepFailure` (exit code 3)."""
+    try:
+        return rod.try_step(t_new)
+    except ArithmeticError as exc:
+        raise StepFailure(f"{rod.name} solver failed at {variable} = {t_start:.6g}: {type(exc).__name__} in the "
+                          f"solve ({exc}); the scene's values are beyond what the discrete equations can hold",
+                          t_start) from None
 
 
 def _log_line(variable: str, value: float, step: float, report: StepReport) -> str:

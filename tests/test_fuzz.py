@@ -195,21 +195,42 @@ def cases(draw):
 
 
 def _named(message: str, path: str) -> bool:
-    """The changed field is named: its dotted path, its last key, or (a table changed) its section."""
+    """The changed field is named: its dotted path, its table's (a new table lacks its required keys), or
+    its last key as a word of its own."""
+    import re
+
     leaf = path.split(".")[-1]
-    return path in message or leaf in message or path.split(".")[0] in message
+    table = path.rsplit(".", 1)[0] if path.count(".") >= 2 else None
+    if path in message or (table is not None and table in message):
+        return True
+    return re.search(r"(?<![\w-])" + re.escape(leaf) + r"(?![\w-])", message) is not None
 
 
-def check_done(data: dict) -> None:
-    """Exit 0: finite numbers and physical bounds."""
+def _initial_speed(scene: dict) -> float:
+    """The largest speed the initial state gives a section (a launched or spun body may slide far)."""
+    initial = scene.get("initial") if isinstance(scene.get("initial"), dict) else {}
+    speed = 0.0
+    for key in ("spin", "mode_velocity", "twist_velocity"):
+        value = initial.get(key, 0.0)
+        speed += abs(value) if isinstance(value, (int, float)) and math.isfinite(value) else 0.0
+    velocity = initial.get("velocity")
+    if isinstance(velocity, list):
+        speed += sum(abs(v) for v in velocity if isinstance(v, (int, float)) and math.isfinite(v))
+    return speed
+
+
+def check_done(data: dict, initial_speed: float = 0.0) -> None:
+    """Exit 0: finite numbers and physical bounds (a stride of at most STRIDE_BOUND body lengths a period,
+    more for a body launched at ``initial_speed``)."""
+    bound = STRIDE_BOUND * (1.0 + initial_speed)
     assert data["status"] == "completed", data
     for key in ("stride", "efficiency", "shape_ratio", "max_curvature"):
         value = data.get(key)
         assert value is None or (isinstance(value, (int, float)) and math.isfinite(value)), (key, value)
     if data.get("stride") is not None:
-        assert abs(data["stride"]) <= STRIDE_BOUND, data["stride"]
+        assert abs(data["stride"]) <= bound, data["stride"]
     for value in data.get("stride_per_period") or []:
-        assert value is None or abs(value) <= STRIDE_BOUND, data["stride_per_period"]
+        assert value is None or abs(value) <= bound, data["stride_per_period"]
 
 
 def _strict(text: str):
@@ -251,14 +272,15 @@ def run_case(tmp: Path, scene: dict, changed: list[str], options: list[list[str]
     code, err = done.returncode, done.stderr
     assert code in (0, 2, 3), f"exit {code}: {err}"
     if code == 0:
-        check_done(_strict(done.stdout))
+        check_done(_strict(done.stdout), _initial_speed(scene))
     elif code == 2:
         # ours: "fem-rod: ..." (a header and one line a problem); argparse's: the usage, then one error line
         assert err.startswith("fem-rod: ") or (err.startswith("usage: ") and "error: argument" in err), err
         named = changed + [item for option in options for item in option if item.startswith("--")]
         named += [option[1].split("=")[0] for option in options if option[0] == "--set"]
+        message = err.replace(str(scene_path), "SCENE")   # the header names the file: not a field
         if named:
-            assert any(_named(err, path) for path in named) or "scene.toml" in err, (named, err)
+            assert any(_named(message, path) for path in named), (named, err)
     else:
         from fem_rod.io.results import read_result
 

@@ -101,6 +101,35 @@ def test_a_step_count_beyond_any_integer_is_refused_not_an_overflow():
         assert_names(done.stderr, "numerics.dt", "run.periods")
 
 
+def test_a_regularisation_speed_that_underflows_is_refused_and_a_solve_that_divides_by_zero_fails():
+    """Shrunk by the fuzzer: ground.eps_v = 2e-124 ended in ZeroDivisionError (exit 1). Now refused below
+    1e-9; and an arithmetic error inside a step is a failed run (exit 3), not an internal error."""
+    done = fem_rod("run", NOMINAL, *QUICK, "--set", "eps_v=2e-124")
+    assert done.returncode == 2
+    assert_names(done.stderr, "ground.eps_v", "1e-09")
+    from fem_rod.simulation import simulate
+
+    scene = load_scene(NOMINAL, ["periods=0.2", "N=11"])
+
+    class Dividing:
+        def __init__(self, rod):
+            self.rod = rod
+
+        def __getattr__(self, name):
+            return getattr(self.rod, name)
+
+        def try_step(self, t_new):
+            if t_new > 0.1:
+                raise ZeroDivisionError("division by zero")
+            return self.rod.try_step(t_new)
+
+    from fem_rod.solvers import make_solver
+
+    result = simulate(scene, Dividing(make_solver("box", scene)))
+    assert result.status == "failed" and "ZeroDivisionError" in result.message
+    assert 0.08 <= result.trajectory.t[-1] <= 0.1
+
+
 def test_the_vtk_series_has_an_output_budget(tmp_path):
     done = fem_rod("run", NOMINAL, *QUICK, "--out", tmp_path / "run", "--vtk", "--max-output", "0.0001")
     assert done.returncode == 2 and not (tmp_path / "run" / "result.npz").exists()
@@ -235,7 +264,7 @@ def test_the_obstacle_index_is_built_once_per_run(tmp_path, monkeypatch):
 @pytest.mark.slow
 def test_a_run_among_a_million_pegs_stays_within_the_memory_budget(tmp_path):
     """953 520 pegs, 20 periods at N = 50 (the issue's case; benchmarks/bench_environments.py --peg-table
-    measures it): the child's peak resident memory is under 2 GB (measured 0.75 GB)."""
+    measures it): the child's peak resident memory is under 2 GB (measured 0.46 GB at 20 periods)."""
     import subprocess
     import sys
 

@@ -102,7 +102,8 @@ class Ground(StrictModel):
                                             json_schema_extra={"si_key": "mu_f", "unit": "per mu_n"})
     kappa1_backward: Optional[float] = Field(None, ge=0, le=1e3, description="μ_b/μ_n for sliding towards the tail (V_τ < 0)",
                                              json_schema_extra={"si_key": "mu_b", "unit": "per mu_n"})
-    eps_v: float = Field(1e-3, gt=0, le=10.0, description="friction regularisation speed ε_v, in units of c",
+    # at least 1e-9: below, ε_v² underflows against the speeds' round-off and the law divides 0 by 0
+    eps_v: float = Field(1e-3, ge=1e-9, le=10.0, description="friction regularisation speed ε_v, in units of c",
                          json_schema_extra={"unit": "m/s"})
     support_damping: float = Field(
         1000.0, ge=0, le=1e8, description="3D: the plane carries the body (MODEL.md §4, no lift-off) through a "

@@ -136,7 +136,7 @@ class Obstacles(_Strict):
                              json_schema_extra={"unit": "m"})
     friction: float = Field(0.0, ge=0, le=100.0, description="Coulomb coefficient μ at the contacts (obstacles "
                                                              "may give their own)")
-    contact_eps_v: float = Field(1e-3, gt=0, le=10.0, description="regularisation speed ε_o of the contact "
+    contact_eps_v: float = Field(1e-3, ge=1e-9, le=10.0, description="regularisation speed ε_o of the contact "
                                                                   "friction, in c", json_schema_extra={"unit": "m/s"})
     pegs: list[Peg] = Field(default_factory=list, description="single pegs")
     lattices: list[Lattice] = Field(default_factory=list, description="peg lattices")
