@@ -248,7 +248,9 @@ def _pegs(tmp_path, **changes):
 ])
 def test_environment_scenes_refuse_gradients_and_the_steady_protocol(tmp_path, changes, field, named):
     problems = _refused(fem_rod_in_this_process("optimize", _write(tmp_path, _pegs(tmp_path, **changes))))
-    assert any(p.startswith(field) and all(name in p for name in named) for p in problems), problems
+    # the spec's field, or the scene's (the steady protocol's refusals are the scene's own, run.protocol)
+    assert any((p.startswith(field) or f"run.{field}" in p) and all(name in p for name in named) for p in problems), \
+        problems
     assert not (tmp_path / "history.json").exists()
 
 

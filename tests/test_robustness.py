@@ -221,8 +221,7 @@ def _interrupt(args, after_steps: int = 20, signum=signal.SIGINT):
 @pytest.mark.slow
 def test_a_checkpoint_of_another_scene_is_refused_naming_its_scene(tmp_path):
     out = tmp_path / "run"
-    # 2000 periods would hold 3 GB of samples at the end: over the default budget (interrupted long before)
-    code, err = _interrupt(["run", NOMINAL, "--quiet", "--periods", "2000", "--out", out, "--max-memory", "8"])
+    code, err = _interrupt(["run", NOMINAL, "--quiet", "--periods", "2000", "--out", out])
     assert code == 130 and (out / "checkpoint.npz").exists()
     done = fem_rod("run", NOMINAL, *QUICK, "--set", "kappa1=0.5", "--out", out)
     assert done.returncode == 2

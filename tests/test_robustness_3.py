@@ -49,12 +49,17 @@ def test_the_peg_cap_is_on_the_total_over_every_lattice(tmp_path):
     """25 lattices of spacing 0.2 over [-99, 99] x 180 (22 M pegs): refused in about a second with exit 2,
     naming the obstacles, the estimate and the limit, not a MemoryError after two minutes."""
     lattice = {"kind": "square", "spacing": 0.2, "radius": 0.04, "region": [[-99.0, -90.0], [99.0, 90.0]]}
+    from fem_rod.validation.resources import memory_limit_gb
+
     path = peg_scene(tmp_path, lattices=[lattice] * 25)
     started = time.perf_counter()
-    done = fem_rod("run", path, "--json")
+    done = fem_rod("run", path, "--json", "--max-memory", "2")
     assert done.returncode == 2 and time.perf_counter() - started < 10.0
     assert_names(done.stderr, "environment.obstacles", "--max-memory")
     assert "2.232e+07 pegs" in done.stderr and "25 lattices" in done.stderr and "2 GB" in done.stderr
+    assert "the whole run about 13.8 GB" in done.stderr
+    if memory_limit_gb() < 13.8:   # the default budget, half the machine's memory (12.6 GB here), refuses it too
+        assert fem_rod("run", path, "--json").returncode == 2
     # the limit is raised by the option: the same scene is then judged on what it is (25 copies of one
     # lattice overlap), still before any solve
     from fem_rod.validation.resources import limits, memory_problems

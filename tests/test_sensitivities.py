@@ -200,7 +200,8 @@ def test_run_prints_sensitivities_in_its_json():
     (["--sensitivities", "alpha"], ["--sensitivities", "--protocol", "steady"]),
     (["--protocol", "steady", "--sensitivities", "alpha,dt"], ["--sensitivities", "dt"]),
     (["--protocol", "steady", "--sensitivities", "alpha,body.colour"], ["--sensitivities", "body.colour"]),
-    (["--protocol", "steady", "--sensitivities", "alpha", "--set", "dim=3"], ["--sensitivities", "dim = 3"]),
+    # the scene itself is refused first: the steady protocol is planar (validation/combinations.steady_problems)
+    (["--protocol", "steady", "--sensitivities", "alpha", "--set", "dim=3"], ["run.protocol", "dim = 3"]),
 ])
 def test_bad_sensitivity_requests_exit_2_before_any_solve(args, names):
     done = fem_rod_in_this_process("run", str(NOMINAL), *args)

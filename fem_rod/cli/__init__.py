@@ -24,8 +24,8 @@ from fem_rod.cli.common import EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, EXIT_INTERRU
 SUBCOMMANDS = ["fem_rod.cli.run", "fem_rod.cli.describe", "fem_rod.cli.sweep", "fem_rod.cli.animate", "fem_rod.cli.convergence",
                "fem_rod.cli.warm", "fem_rod.cli.demo", "fem_rod.cli.reproduce", "fem_rod.cli.optimize"]
 DEBUG_HELP = "show Python tracebacks of errors (for bug reports)"
-MEMORY_HELP = ("the memory budget of a run, GB (default 2): a scene whose estimate (obstacles, samples, reports) "
-               "exceeds it is refused before the solve")
+MEMORY_HELP = ("the memory budget of a run, GB (default: half the machine's memory, at most 16): a scene whose "
+               "estimate (obstacles, samples, reports) exceeds it is refused before the solve")
 OUTPUT_HELP = "the output budget of a run, GB (default 10): the ParaView series of --vtk"
 
 

@@ -10,6 +10,8 @@ Both ``fem-rod run`` and sweep points go through :func:`measure_run`.
 """
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from typing import Optional
 
@@ -41,14 +43,16 @@ def measure_run(scene: Scene, solver: str, progress: bool = False, log_steps: bo
         from fem_rod.protocols.steady import periodic_steady_state
 
         steady = periodic_steady_state(scene, solver, progress=progress, start=start)
-        if not steady.converged and steady.result.completed:   # what was recorded is not the limit cycle
+        if not math.isfinite(steady.residual) and steady.result.completed:
+            # the period map itself failed (a solve that did not converge): no cycle, and no residual to judge
+            # it by; a shooting that stalled above its tolerance keeps its cycle, with steady = false
             steady.result.status = "failed"
-            steady.result.message = f"the limit cycle did not converge: {steady.message}"
+            steady.result.message = f"the limit cycle could not be computed: {steady.message}"
         data = summary(steady.result, steady.gait)
         data.update(steady=steady.converged, periodicity_residual=steady.residual,
                     transient_residual=steady.transient_residual, map_evaluations=steady.map_evaluations,
                     transient_periods=scene.run.periods)
-        if steady.message and steady.converged:
+        if steady.message and steady.result.completed:
             data["message"] = steady.message
         return Measurement(steady.result, steady.gait, data, steady.state if steady.converged else None, steady)
     result = simulate(scene, solver, progress=progress, log_steps=log_steps, checkpoint=checkpoint,

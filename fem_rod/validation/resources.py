@@ -17,7 +17,8 @@ hold at its peak and the bytes its output will write:
   plus a header), at most :data:`MAX_VTK_FILES` files.
 
 Over the budget, the run is refused (exit code 2) with one line naming the item, its estimate and
-the limit, and the option that raises it: ``--max-memory GB`` (default :data:`DEFAULT_MEMORY_GB`)
+the limit, and the option that raises it: ``--max-memory GB`` (default half the machine's physical memory, at most
+16 GB: 12.6 GB on the development machine; the rule the samples alone had before)
 and ``--max-output GB`` (default :data:`DEFAULT_OUTPUT_GB`), or the environment variables
 ``FEM_ROD_MAX_MEMORY_GB`` and ``FEM_ROD_MAX_OUTPUT_GB`` (which the command line sets, so that the
 workers of a sweep inherit them). The estimate is an upper bound within a factor of about 2
@@ -32,7 +33,18 @@ from typing import Iterator, Optional
 
 from fem_rod.trajectory import SAMPLE_FIELDS
 
-DEFAULT_MEMORY_GB = 2.0
+MAX_DEFAULT_MEMORY_GB = 16.0
+
+
+def _default_memory_gb() -> float:
+    """Half the machine's physical memory, at most 16 GB (2 GB when the machine does not say)."""
+    try:
+        physical = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return 2.0
+    return min(MAX_DEFAULT_MEMORY_GB, round(physical / 2 / GB, 1))
+
+
 DEFAULT_OUTPUT_GB = 10.0
 MEMORY_VARIABLE = "FEM_ROD_MAX_MEMORY_GB"
 OUTPUT_VARIABLE = "FEM_ROD_MAX_OUTPUT_GB"
@@ -40,8 +52,9 @@ GB = 1e9
 
 # bytes a peg costs at the peak of a run: the record (10 floats) in the obstacle set, the box's packed
 # copy of the records, the cKDTree (its copy of the centres, the index permutation, the nodes), the
-# lattice's centres while expanding, the overlap check's tree; measured 0.43 kB a peg (peak RSS of a
-# 10⁶-peg run minus a flat one, benchmarks/bench_environments.py), rounded up
+# lattice's centres while expanding, the overlap check's pairs. Measured 0.26 kB a peg (the peak of a
+# 946 128-peg run of 20 periods, 462 MB, minus a flat run's 212 MB: benchmarks/bench_environments.py
+# --peg-table); 600 B leaves room for a first run's compilation and the checks' temporaries
 BYTES_PER_PEG = 600
 FLOATS_PER_NODE = sum(SAMPLE_FIELDS.values())   # of one sample
 # the samples: the recorder and the result's copy of it (the recorder is freed after the run); the
@@ -50,10 +63,13 @@ FLOATS_PER_NODE = sum(SAMPLE_FIELDS.values())   # of one sample
 # over a flat run's 0.2 GB; the estimate says 1.62 GB
 SAMPLE_COPIES = 2
 REPORT_COPIES = 0.5
-BASE_BYTES = 300e6       # the interpreter, numpy, scipy, numba and the compiled kernels
-VTK_BYTES_PER_NODE = 8 * 30   # one .vtp: positions and the point data of fem_rod.io.vtk (binary)
+BASE_BYTES = 300e6       # the interpreter, numpy, scipy, numba and the compiled kernels (a flat run: 212 MB)
+VTK_BYTES_PER_NODE = 8 * 30   # one .vtp: positions and the point data of fem_rod.io.vtk (measured 13.7 kB at N = 50)
 VTK_FILE_BYTES = 4000         # its header and the .pvd entry
 MAX_VTK_FILES = 100_000       # body_00000.vtp … body_99999.vtp
+
+
+DEFAULT_MEMORY_GB = _default_memory_gb()
 
 
 def _limit(variable: str, default: float) -> float:
@@ -68,7 +84,8 @@ def _limit(variable: str, default: float) -> float:
 
 
 def memory_limit_gb() -> float:
-    """The memory budget in force (``--max-memory``, or ``$FEM_ROD_MAX_MEMORY_GB``, else 2 GB)."""
+    """The memory budget in force (``--max-memory``, or ``$FEM_ROD_MAX_MEMORY_GB``, else half the machine's
+    memory, at most 16 GB)."""
     return _limit(MEMORY_VARIABLE, DEFAULT_MEMORY_GB)
 
 
