@@ -14,8 +14,8 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from fem_rod.cli.common import EXIT_INTERRUPTED, add_set_option, load_from_args
-from fem_rod.cli.options import choice_list, head_time_problems, level_problems, number, number_list
+from fem_rod.cli.common import EXIT_INTERRUPTED, EXIT_SOLVER_FAILED, add_set_option, load_from_args
+from fem_rod.cli.options import choice_list, head_time_problems, increasing_problems, level_problems, number, number_list
 from fem_rod.cli.options import path as path_option
 from fem_rod.scene.model import Run
 
@@ -45,6 +45,7 @@ def register(sub) -> None:
 
 
 def _convergence(args) -> int:
+    from fem_rod.io.files import InputFileError, read_json
     from fem_rod.io.output import OutputPathError, check_output_dir
     from fem_rod.io.results import json_text
     from fem_rod.scene.text import scene_to_toml
@@ -59,6 +60,7 @@ def _convergence(args) -> int:
     problems = []
     if len(nodes) < 3 or len(steps) < 3:
         problems.append("give at least three levels in --nodes and --steps-per-period (orders need three)")
+    problems += increasing_problems("--nodes", nodes) + increasing_problems("--steps-per-period", args.steps_per_period)
     for solver in solvers:
         for n in sorted(set(nodes)):
             level = scene.model_copy(update={"numerics": scene.numerics.model_copy(update={"N": n})})
@@ -73,9 +75,9 @@ def _convergence(args) -> int:
     marker = args.out / "study.json"
     if marker.is_file() or (args.out / "runs").is_dir():
         try:
-            stored = json.loads(marker.read_text())
-        except (OSError, ValueError):
-            stored = None
+            stored = read_json(marker, "convergence study marker") if marker.is_file() else None
+        except InputFileError:
+            stored = None   # unreadable: another study's, or none (refused below without --overwrite)
         if stored != identity:
             if not args.overwrite:
                 raise OutputPathError(args.out, "--out holds the runs/ cache of another convergence study (another "
@@ -103,4 +105,10 @@ def _convergence(args) -> int:
     (args.out / "convergence.json").write_text(json_text([asdict(row) for row in rows], indent=1))
     plot = work_precision(sequences, levels, args.out / "work_precision.png")
     print(f"table: {args.out / 'convergence.csv'}; plot: {plot}")
+    failed = [level for level in levels.values() if level.status != "completed"]
+    if failed:   # a level that failed leaves its sequences' errors and orders undefined: not done as asked
+        named = "; ".join(f"{lv.solver} {lv.scheme} N = {lv.N} dt = {lv.dt:.4g}" for lv in failed[:5])
+        print(f"fem-rod: {len(failed)} of {len(levels)} levels failed ({named}); their rows are kept in the table "
+              f"as failed", file=sys.stderr)
+        return EXIT_SOLVER_FAILED
     return 0

@@ -102,7 +102,8 @@ class Ground(StrictModel):
                                             json_schema_extra={"si_key": "mu_f", "unit": "per mu_n"})
     kappa1_backward: Optional[float] = Field(None, ge=0, le=1e3, description="μ_b/μ_n for sliding towards the tail (V_τ < 0)",
                                              json_schema_extra={"si_key": "mu_b", "unit": "per mu_n"})
-    eps_v: float = Field(1e-3, gt=0, le=10.0, description="friction regularisation speed ε_v, in units of c",
+    # at least 1e-9: below, ε_v² underflows against the speeds' round-off and the law divides 0 by 0
+    eps_v: float = Field(1e-3, ge=1e-9, le=10.0, description="friction regularisation speed ε_v, in units of c",
                          json_schema_extra={"unit": "m/s"})
     support_damping: float = Field(
         1000.0, ge=0, le=1e8, description="3D: the plane carries the body (docs/theory/environment.md#theory-normal-load, no lift-off) through a "
@@ -311,7 +312,8 @@ class Actuation(StrictModel):
             raise ValueError("actuation.components is empty: give at least one [[actuation.components]] "
                              "table, or leave the list out for the single wave")
         if self.components is not None or self.controller is not None:
-            clash = [name for name in SINGLE_WAVE_FIELDS if getattr(self, name) != type(self).model_fields[name].default]
+            # the keys given, not their values: an explicit default (mode = "torque") would be dropped too
+            clash = [name for name in SINGLE_WAVE_FIELDS if name in self.model_fields_set]
             if clash:
                 raise ValueError(f"actuation: {', '.join(clash)} belong to the single wave; with "
                                  f"[[actuation.components]] or [actuation.controller] give them per component")
