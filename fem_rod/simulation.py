@@ -163,14 +163,19 @@ class Result:
 
 def simulate(scene: Scene, solver: str | RodSolver = "box", progress: bool = False,
              on_step: Optional[Callable[[RodSolver, int], None]] = None, log_steps: bool = False,
-             checkpoint: Optional[Path] = None, checkpoint_interval_s: float = 30.0) -> Result:
+             checkpoint: Optional[Path] = None, checkpoint_interval_s: float = 30.0, laws=None) -> Result:
     """Run ``scene`` to its duration; never raises on a solver failure (see ``Result.status``).
 
     ``log_steps`` prints one line per nonlinear solve (time, step, iterations, reason) to stderr;
-    ``checkpoint``: a file to save to and resume from (see the module docstring).
+    ``checkpoint``: a file to save to and resume from (see the module docstring); ``laws``: force laws
+    written in Python, applied implicitly (:class:`fem_rod.physics.user_laws.ForceLaw` or functions
+    ``f(r, v, s, t, m[, tau])``; refused before any solve when one is not usable), with ``solver`` a name.
     """
     started = wallclock.perf_counter()
-    rod = make_solver(solver, scene) if isinstance(solver, str) else solver
+    if laws is not None and not isinstance(solver, str):
+        raise ValueError("simulate(laws=...) needs the solver by name; give a built solver its laws with "
+                         "make_solver(name, scene, laws=...)")
+    rod = make_solver(solver, scene, laws=laws) if isinstance(solver, str) else solver
     setup_time = wallclock.perf_counter() - started
     numerics = scene.numerics
     static = scene.run.mode == "static"
@@ -225,6 +230,8 @@ def simulate(scene: Scene, solver: str | RodSolver = "box", progress: bool = Fal
     stats.wall_time_s = wallclock.perf_counter() - started
     hooks = getattr(rod, "hooks", None)   # Python hooks and controllers are recorded by name
     extras = {"hooks": hooks.hooks.names()} if hooks is not None else {}
+    if getattr(rod, "laws", ()):   # user force laws, by name
+        extras["laws"] = [law.name for law in rod.laws]
     return Result(scene, rod.name, recorder.trajectory(), stats, status, message, extras)
 
 

@@ -36,10 +36,11 @@ def make_scene(overrides=(), **sections):
     return load_scene({"units": "dimensionless", **sections}, overrides)
 
 
-def box_jacobians(assemble, y, args, par, bands, surroundings=(None, None, None, None), h=1e-6):
+def box_jacobians(assemble, y, args, par, bands, surroundings=(None,) * 5, h=1e-6):
     """(analytic, central-difference) dense Jacobians of a box assembly ``assemble(y, inputs, ab, rhs, jac)``,
-    ``inputs = (*args, par, *surroundings)``, whose Jacobian is in LAPACK band storage (``bands`` = (kl, ku))."""
-    inputs = (*args, par, *surroundings)
+    ``inputs = (*args, par, *surroundings)``, whose Jacobian is in LAPACK band storage (``bands`` = (kl, ku));
+    ``surroundings`` (env_par, fields, cells, explicit loads, user laws), missing trailing ones None."""
+    inputs = (*args, par, *surroundings, *(None,) * (5 - len(surroundings)))
     size, offset = y.size, bands[0] + bands[1]
     ab, rhs = np.zeros((size, 2 * bands[0] + bands[1] + 1)), np.zeros(size)
     assemble(y, inputs, ab, rhs, True)
@@ -68,12 +69,12 @@ def single_wave(actuation, s, t):
 
 def flat_ground(n_cells, dim=2, **ground):
     """The box rows' surroundings of a flat, uniform ground ``[ground]`` (keys of the scene's table):
-    ``(env_par, fields, cells, None)``."""
+    ``(env_par, fields, cells, None, None)`` (no explicit loads, no user laws)."""
     from fem_rod.physics.environment import CELL_FREE, environment_parameters
 
     scene = make_scene(dim=dim, body={"EI": 1.0}, ground=ground)
     env_par, fields = environment_parameters(scene)
-    return env_par, fields, np.zeros((n_cells, CELL_FREE)), None
+    return env_par, fields, np.zeros((n_cells, CELL_FREE)), None, None
 
 
 @pytest.fixture

@@ -80,9 +80,9 @@ def box_rows_on_exact_fields(n_nodes, dt, scheme, t=0.4, reference=True):
     history = (a1 * fields(s, t - dt) + a2 * fields(s, t - 2 * dt)) / dt
     strain_history = history[:, 0] / EA
     par = parameters(s[1] - s[0], a0 / dt)
-    env_par, programs, cells, _ = ground(n_nodes - 1)
+    env_par, programs, cells, *_ = ground(n_nodes - 1)
     active = np.zeros(n_nodes)
-    inputs = (history, strain_history, active, torque(s_mid, t), par, env_par, programs, cells, None)
+    inputs = (history, strain_history, active, torque(s_mid, t), par, env_par, programs, cells, None, None)
     rhs = np.empty(eq.N_FIELDS * n_nodes)
     eq.assemble(y, inputs, np.empty((1, 1)), rhs, False)
     rows = rhs[eq.TAIL_ROWS:eq.TAIL_ROWS + eq.N_FIELDS * (n_nodes - 1)].reshape(n_nodes - 1, eq.N_FIELDS)

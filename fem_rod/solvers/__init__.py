@@ -12,10 +12,15 @@ from fem_rod.solvers.base import RodSolver, StepFailure, StepReport, Unsupported
 SOLVERS = ("box", "fem")
 
 
-def make_solver(name: str, scene: Scene, external_loads=None, hooks=None) -> RodSolver:
+def make_solver(name: str, scene: Scene, external_loads=None, hooks=None, laws=None) -> RodSolver:
     """The solver ``name`` for ``scene``; ``external_loads``: extra distributed loads
     (:class:`fem_rod.solvers.hooks.DistributedLoads`, FEM solvers only); ``hooks``: Python
-    actuation, explicit loads and a controller (:class:`fem_rod.solvers.hooks.Hooks`, both solvers)."""
+    actuation, explicit loads and a controller (:class:`fem_rod.solvers.hooks.Hooks`, both solvers);
+    ``laws``: force laws written in Python and applied implicitly (:class:`fem_rod.physics.user_laws.ForceLaw`,
+    or plain functions ``f(r, v, s, t, m[, tau])``; both solvers), checked before the solver is built."""
+    from fem_rod.physics.user_laws import as_laws
+
+    laws = as_laws(laws)
     if name == "box":
         if external_loads is not None:
             raise UnsupportedScene(["external_loads: the box solver takes no extra distributed loads of (s, t) "
@@ -26,6 +31,7 @@ def make_solver(name: str, scene: Scene, external_loads=None, hooks=None) -> Rod
         else:
             from fem_rod.solvers.box.spatial import SpatialBoxSolver as BoxSolver
         rod = BoxSolver(scene)
+        rod.use_laws(laws)
         if hooks is not None:
             from fem_rod.solvers.hooks import make_driver
 
@@ -34,7 +40,7 @@ def make_solver(name: str, scene: Scene, external_loads=None, hooks=None) -> Rod
     if name == "fem":
         from fem_rod.solvers.fem import make_fem_solver
 
-        return make_fem_solver(scene, external_loads, hooks)
+        return make_fem_solver(scene, external_loads, hooks, laws)
     raise ValueError(f"unknown solver {name!r}; allowed: {', '.join(SOLVERS)}")
 
 

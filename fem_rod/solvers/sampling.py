@@ -7,7 +7,8 @@ angular velocity, strain: global components at the nodes) and hands it to
 
 * the in-plane contact normal ``n̂`` (the frame's ``n`` in a planar scene, ``k × τ/|k × τ|`` in 3D);
 * the force of the surroundings per unstretched length (the ground's friction, contact, drag,
-  obstacles: :mod:`fem_rod.physics.environment`, docs/environment.md §5) without the slope's gravity;
+  obstacles: :mod:`fem_rod.physics.environment`, docs/environment.md §5) without the slope's gravity,
+  plus the user force laws' (:mod:`fem_rod.physics.user_laws`) when the solver gives them;
 * the muscle torque ``Q = (1+ε)^pQ R Q_loc`` and active moment ``R M_act`` of the wave
   (:func:`fem_rod.physics.actuation.muscle_loads`), and the actuation's power density
   (:func:`fem_rod.physics.actuation.muscle_power`).
@@ -45,6 +46,7 @@ class PrimalFields:
     eps: np.ndarray         # (N,)
     at_cells: bool = False  # the solver takes position-dependent contact at cell means (box; docs/obstacles.md §6)
     obstacle_force: Optional[np.ndarray] = None   # the obstacles' part of F (N, 3) if the solver has it, else computed
+    law_force: Optional[np.ndarray] = None        # the user force laws' force (N, 3) (fem_rod.physics.user_laws), or None
 
 
 def planar_frames(theta: np.ndarray) -> np.ndarray:
@@ -107,6 +109,8 @@ def complete_sample(primal: PrimalFields, scene: Scene, static: bool = False, mu
     stretch = 1.0 + primal.eps
     force = (environment_force(primal, scene, static, surroundings) if surroundings.on
              else np.zeros_like(velocity))
+    if primal.law_force is not None:   # the user force laws, sampled at the nodes (docs/theory/environment.md)
+        force = force + primal.law_force
     active_local, torque_local = (muscle_loads(scene.actuation, scene.body, primal.s, primal.t) if muscles is None
                                   else muscles)
     torque = stretch[:, None] ** scene.body.moment_powers[1] * to_global(frames, torque_local)

@@ -55,6 +55,23 @@ class BoxLevels:
         from fem_rod.solvers.hooks import make_driver
 
         self.hooks = make_driver(scene, None, self.s)   # the scene's controller; make_solver adds Python hooks
+        self.laws: tuple = ()          # user force laws (fem_rod.physics.user_laws); make_solver adds them
+        self._law_callback = None
+
+    def use_laws(self, laws: tuple) -> None:
+        """Apply the user force laws ``laws`` (checked :class:`fem_rod.physics.user_laws.ForceLaw`) implicitly
+        in every step: compiled once into the rows' callback (:mod:`fem_rod.solvers.box.user_laws`)."""
+        from fem_rod.solvers.base import UnsupportedScene
+        from fem_rod.solvers.box.user_laws import N_USER_CELL, compile_laws
+
+        if not laws:
+            return
+        if self.static:
+            raise UnsupportedScene(["laws: user force laws need a dynamic run (run.mode = 'static' has no "
+                                    "velocity and no BDF position)"], "solver options")
+        self._law_callback = compile_laws(laws)
+        self._law_cells = np.zeros((self.s.size - 1, N_USER_CELL))
+        self.laws = tuple(laws)
 
     def _parameters(self, scene) -> np.ndarray:
         """The parameter vector of the box rows (``self.equations.P_*``) shared by both models;
@@ -193,7 +210,26 @@ class BoxLevels:
         hook_active, hook_torque = self.hooks.muscles(self.s, self.s, t)
         return muscles[0] + hook_active, muscles[1] + hook_torque
 
-    def _row_extras(self, environment: tuple, t: float) -> tuple:
-        """The trailing inputs of the rows: the environment's (or Nones), then the hooks' explicit cell loads
-        (or None)."""
-        return (*environment, self._hook_cell_loads(t))
+    def _row_extras(self, environment: tuple, t: float, coefficients: tuple, dt: float, current, previous) -> tuple:
+        """The trailing inputs of the rows: the environment's (or Nones), the hooks' explicit cell loads
+        (or None), then the user laws' callback and cell data (or None)."""
+        return (*environment, self._hook_cell_loads(t), self._user_law_arguments(t, coefficients, dt, current,
+                                                                                   previous))
+
+    def _user_law_arguments(self, t: float, coefficients: tuple, dt: float, current, previous):
+        """``(callback, cell data)`` of the user laws for the step to ``t`` (:func:`fem_rod.solvers.box.user_laws.cell_data`:
+        the cells' BDF position history from the chains of the past levels), or None without laws."""
+        if self._law_callback is None:
+            return None
+        from fem_rod.solvers.box.user_laws import cell_data
+
+        chains = [self._kept_chain(current)] + ([self._kept_chain(previous)] if previous is not None else [])
+        return self._law_callback, cell_data(self._law_cells, chains, coefficients, dt, self.s_mid, t)
+
+    def _sampled_law_force(self, level, r: np.ndarray, velocity: np.ndarray, tangent: np.ndarray):
+        """The user laws' force (N, 3) at the nodes of ``level`` (numpy), or None without laws."""
+        if not self.laws:
+            return None
+        from fem_rod.physics.user_laws import nodal_force
+
+        return nodal_force(self.laws, r, velocity, self.s, level.t, tangent)

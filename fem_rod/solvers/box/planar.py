@@ -66,7 +66,7 @@ class StepInputs:
     torque: np.ndarray
     par: np.ndarray
     r_history: np.ndarray
-    environment: tuple = (None, None, None, None)   # the surroundings' and hook loads (BoxLevels._row_extras)
+    environment: tuple = (None, None, None, None, None)   # surroundings, hook loads, user laws (BoxLevels._row_extras)
 
     @property
     def rows(self) -> tuple:
@@ -182,7 +182,8 @@ class PlanarBoxSolver(BoxLevels):
         par[eq.P_C0] = c0
         if self._ends_or_loads:
             self._set_ends_and_loads(par, t_new)
-        environment = self._row_extras(self._environment_arguments((a1, a2), dt, current, previous), t_new)
+        environment = self._row_extras(self._environment_arguments((a1, a2), dt, current, previous), t_new,
+                                       (a1, a2), dt, current, previous)
         return StepInputs(t_new, dt, a0, a1, a2, history, strain_history, active, torque, par, r_history,
                           environment)
 
@@ -294,11 +295,13 @@ class PlanarBoxSolver(BoxLevels):
         active = muscles[0][:, 2] + self._natural_moment
         moment = moment_component(par[eq.P_EI], y[:, CURV], rate[:, CURV], par[eq.P_ALPHA], active)
         velocity = np.zeros_like(tangent) if self.static else y[:, V_TAN, None] * tangent + y[:, V_NOR, None] * normal
+        r = self.positions(level)
         primal = PrimalFields(
-            t=level.t, s=self.s, r=self.positions(level), frames=frames, V=velocity,
+            t=level.t, s=self.s, r=r, frames=frames, V=velocity,
             T=y[:, T_TAN, None] * tangent + y[:, T_NOR, None] * normal, M=moment[:, None] * binormal,
             Omega=y[:, CURV, None] * binormal, Omega_dot=rate[:, CURV, None] * binormal,
             omega=rate[:, THETA, None] * binormal, eps=level.eps.copy(), at_cells=True,
-            obstacle_force=self._sampled_obstacle_force(level, velocity))
+            obstacle_force=self._sampled_obstacle_force(level, velocity),
+            law_force=self._sampled_law_force(level, r, velocity, tangent))
         return complete_sample(primal, self.scene, self.static, muscles if self.hooks is not None else None,
                                self._surroundings)

@@ -40,11 +40,13 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from fem_rod.constants import COMPLEX_STEP
 from fem_rod.physics.material import moment_component, strain_from_tension, strain_slope
 from fem_rod.solvers import newton
 from fem_rod.physics.environment import CELL_FREE, EP_OBSTACLE_SLOTS
 from fem_rod.solvers.box.environment import (PLANAR_INPUTS, planar_general_terms, planar_is_uniform,
                                              planar_obstacle_terms, planar_scratch, planar_uniform_loads)
+from fem_rod.solvers.box.user_laws import PLANAR_LAW_INPUTS, planar_law_terms
 
 
 N_FIELDS = 6
@@ -221,22 +223,25 @@ def end_rows(y, h, active, par, base, out, jac):
 def assemble(y, inputs, ab, rhs, with_jacobian):
     """Residual ``rhs`` (flat, rows ordered tail BC, boxes, head BC) and band matrix ``ab``.
 
-    ``inputs`` = ``(h, he, active, torque, par, env_par, env_fields, env_cells, loads)``:
+    ``inputs`` = ``(h, he, active, torque, par, env_par, env_fields, env_cells, loads, user_laws)``:
     ``h``/``he`` the history parts of ∂y/∂t and ∂ε/∂t at the nodes (∂y/∂t = c0 y + h);
     ``active`` M_act at the nodes; ``torque`` Q_b at the cell midpoints; ``par`` the ``P_*``
     parameters; ``env_par``, ``env_fields``, ``env_cells`` (one row a cell) the surroundings, or None
     when the scene has none; ``loads`` (N-1, 3) explicit extra loads of the cells (global f_x, f_y and
-    q_z), or None. ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`).
+    q_z), or None; ``user_laws`` ``(law, cells)`` the run's user force laws
+    (:mod:`fem_rod.solvers.box.user_laws`), or None. ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`).
     """
     assemble_rows(y, *inputs, ab, rhs, with_jacobian)
 
 
 @numba.njit(cache=True)
-def assemble_rows(y, h, he, active, torque, par, env_par, env_fields, env_cells, loads, ab, rhs, with_jacobian):
+def assemble_rows(y, h, he, active, torque, par, env_par, env_fields, env_cells, loads, user_laws, ab, rhs,
+                  with_jacobian):
     """:func:`assemble` with its inputs unpacked: the rod's rows of each cell (:func:`box_rows`) with the
     surroundings' load of a uniform law, then any other law's load
-    (:func:`add_surroundings`) and the explicit loads (:func:`add_explicit_loads`) added to the momentum and
-    moment rows. ``env_par`` or ``loads`` None: numba compiles without that part."""
+    (:func:`add_surroundings`), the user force laws (:func:`add_user_laws`) and the explicit loads
+    (:func:`add_explicit_loads`) added to the momentum and moment rows. ``env_par``, ``loads`` or
+    ``user_laws`` None: numba compiles without that part."""
     n_nodes = y.shape[0]
     offset = BAND_OFFSET
     last = n_nodes - 1
@@ -277,6 +282,8 @@ def assemble_rows(y, h, he, active, torque, par, env_par, env_fields, env_cells,
                 ab[col, offset + row - col] = jac_right[i, j]
     if env_par is not None:
         add_surroundings(y, h, he, par, env_par, env_fields, env_cells, uniform, ab, rhs, with_jacobian)
+    if user_laws is not None:
+        add_user_laws(y, par, user_laws[0], user_laws[1], ab, rhs, with_jacobian)
     if loads is not None:
         add_explicit_loads(y, loads, ab, rhs, with_jacobian)
 
@@ -325,6 +332,40 @@ def add_surroundings(y, h, he, par, env_par, env_fields, env_cells, uniform, ab,
             add_to_cell(ab, rhs, k, 0, out[0], slopes, 0, ALL_COLUMNS, with_jacobian)
             add_to_cell(ab, rhs, k, 1, out[1], slopes, 1, ALL_COLUMNS, with_jacobian)
             add_to_cell(ab, rhs, k, CURV, out[2], slopes, 2, ALL_COLUMNS, with_jacobian)
+
+
+@numba.njit(cache=True)
+def add_user_laws(y, par, law, cells, ab, rhs, with_jacobian):
+    """Add the user force laws' (f·τ, f·n) of each cell (:func:`~fem_rod.solvers.box.user_laws.planar_law_terms`
+    at the cell means, ``cells`` their data) to its momentum rows and, with the Jacobian, their derivatives by
+    ``V_τ, V_n, θ`` by complex step."""
+    c0 = par[P_C0]
+    u = np.empty(N_FIELDS, np.complex128)
+    x = np.empty(9, np.complex128)
+    f = np.empty(3, np.complex128)
+    out = np.empty(2, np.complex128)
+    slopes = np.zeros((2, N_FIELDS))
+    for k in range(y.shape[0] - 1):
+        for i in range(N_FIELDS):
+            u[i] = 0.5 * (y[k, i] + y[k + 1, i])
+        planar_law_terms(law, u, cells[k], c0, x, f, out)
+        add_to_cell(ab, rhs, k, 0, out[0].real, slopes, 0, PLANAR_LAW_INPUTS, False)
+        add_to_cell(ab, rhs, k, 1, out[1].real, slopes, 1, PLANAR_LAW_INPUTS, False)
+        if not with_jacobian:
+            continue
+        for j in PLANAR_LAW_INPUTS:
+            u[j] += 1j * COMPLEX_STEP
+            planar_law_terms(law, u, cells[k], c0, x, f, out)
+            u[j] = u[j].real
+            slopes[0, j] = out[0].imag / COMPLEX_STEP
+            slopes[1, j] = out[1].imag / COMPLEX_STEP
+        for i in range(2):
+            row = TAIL_ROWS + N_FIELDS * k + i
+            for j in PLANAR_LAW_INPUTS:
+                col = N_FIELDS * k + j
+                ab[col, BAND_OFFSET + row - col] += 0.5 * slopes[i, j]
+                col += N_FIELDS
+                ab[col, BAND_OFFSET + row - col] += 0.5 * slopes[i, j]
 
 
 @numba.njit(cache=True)

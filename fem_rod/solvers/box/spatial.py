@@ -181,7 +181,7 @@ class SpatialBoxSolver(BoxLevels):
         numerics = self.scene.numerics
         environment = self._environment_arguments((a1, a2), dt, current, previous)
         inputs = (history, strain_history, beta_past, omega_coef, twist_history, active, torque, par,
-                  *self._row_extras(environment, t_new))
+                  *self._row_extras(environment, t_new, (a1, a2), dt, current, previous))
         y_new, status, iterations, residual, newton_step = solve_step(
             guess, None, inputs, *eq.BANDS, numerics.newton_tol, numerics.residual_tol, numerics.newton_max_iter,
             1.0 / 64.0)
@@ -237,10 +237,10 @@ class SpatialBoxSolver(BoxLevels):
         stiff = np.array([par[eq.P_GJ], par[eq.P_EI], par[eq.P_EI]])
         curvature, curvature_rate = y[:, eq.CURVATURE], rate[:, eq.CURVATURE]
         moment = moment_component(stiff, curvature, curvature_rate, par[eq.P_ALPHA], active)
+        r, velocity = self.positions(level), np.zeros((self.s.size, 3)) if self.static else glob(y[:, eq.VELOCITY])
         primal = PrimalFields(
-            t=level.t, s=self.s, r=self.positions(level), frames=C,
-            V=np.zeros((self.s.size, 3)) if self.static else glob(y[:, eq.VELOCITY]), T=glob(y[:, eq.TENSION]),
+            t=level.t, s=self.s, r=r, frames=C, V=velocity, T=glob(y[:, eq.TENSION]),
             M=glob(moment), Omega=glob(curvature), Omega_dot=glob(curvature_rate), omega=glob(level.omega),
-            eps=level.eps.copy(), at_cells=True)
+            eps=level.eps.copy(), at_cells=True, law_force=self._sampled_law_force(level, r, velocity, C[:, 0]))
         return complete_sample(primal, self.scene, self.static, muscles if self.hooks is not None else None,
                                self._surroundings)

@@ -63,6 +63,7 @@ from fem_rod.solvers import newton
 from fem_rod.constants import COMPLEX_STEP
 from fem_rod.physics.environment import EP_ROLL_ARM, EP_ROLL_RADIUS
 from fem_rod.solvers.box.environment import spatial_cell_loads, spatial_scratch
+from fem_rod.solvers.box.user_laws import SPATIAL_LAW_INPUTS, spatial_law_terms
 
 N_FIELDS = 13
 T_TAN, T_NOR, T_BIN, V_TAN, V_NOR, V_BIN, BETA0, BETA1, BETA2, BETA3, K_TAN, K_NOR, K_BIN = range(N_FIELDS)
@@ -288,22 +289,24 @@ def assemble(y, inputs, ab, rhs, with_jacobian):
     """Residual ``rhs`` (flat; rows: tail BC, boxes, head BC) and band matrix ``ab``.
 
     ``inputs`` = ``(history, strain_history, beta_past, omega_coef, twist_history, active, torque, par,
-    env_par, env_fields, env_cells, loads)``: ``history``/``strain_history``/``twist_history``: history parts of
+    env_par, env_fields, env_cells, loads, user_laws)``: ``history``/``strain_history``/``twist_history``: history parts of
     ``y``, ``ε`` and ``ω_τ`` at the nodes (``∂y/∂t = c0 y + h``); ``beta_past`` (2, N, 4) the
     frames of the two previous levels, ``omega_coef = [a1/Δt, a2/Δt]``; ``active`` (N, 3)
     the active moment at the nodes, ``torque`` (N-1, 3) Q at the cell midpoints (local).
     ``ab`` is in LAPACK band layout (see :mod:`fem_rod.solvers.newton`). ``env_par``, ``env_fields``,
     ``env_cells`` (one row a cell): the surroundings, or None when the scene has none; ``loads`` (N-1, 6):
-    explicit extra force and couple of the cells (global), or None.
+    explicit extra force and couple of the cells (global), or None; ``user_laws``: ``(law, cells)`` the run's
+    user force laws (:mod:`fem_rod.solvers.box.user_laws`), or None.
     """
     assemble_rows(y, *inputs, ab, rhs, with_jacobian)
 
 
 @numba.njit(cache=True)
 def assemble_rows(y, history, strain_history, beta_past, omega_coef, twist_history, active, torque, par, env_par,
-                  env_fields, env_cells, loads, ab, rhs, with_jacobian):
-    """:func:`assemble` with its inputs unpacked (``env_par`` or ``loads`` None: numba compiles without that
-    part): the rod's rows, then the surroundings' load (:func:`add_surroundings`)."""
+                  env_fields, env_cells, loads, user_laws, ab, rhs, with_jacobian):
+    """:func:`assemble` with its inputs unpacked (``env_par``, ``loads`` or ``user_laws`` None: numba compiles
+    without that part): the rod's rows, then the surroundings' load (:func:`add_surroundings`) and the user
+    force laws' (:func:`add_user_laws`)."""
     n_nodes = y.shape[0]
     last = n_nodes - 1
     offset = BAND_OFFSET
@@ -385,6 +388,36 @@ def assemble_rows(y, history, strain_history, beta_past, omega_coef, twist_histo
     if env_par is not None:
         add_surroundings(y, omega, omega_beta, strain_history, par, env_par, env_fields, env_cells, ab, rhs,
                          with_jacobian)
+    if user_laws is not None:
+        add_user_laws(y, omega_beta, par, user_laws[0], user_laws[1], ab, rhs, with_jacobian)
+
+
+@numba.njit(cache=True)
+def add_user_laws(y, omega_beta, par, law, cells, ab, rhs, with_jacobian):
+    """Add the user force laws' force of each cell in its frame
+    (:func:`~fem_rod.solvers.box.user_laws.spatial_law_terms` at the cell means, ``cells`` their data) to its
+    momentum rows and, with the Jacobian, its derivatives by ``V`` and ``β`` by complex step."""
+    c0 = par[P_C0]
+    z = np.empty(N_FIELDS, np.complex128)
+    C = np.empty((3, 3), np.complex128)
+    x = np.empty(9, np.complex128)
+    f = np.empty(3, np.complex128)
+    out = np.empty(3, np.complex128)
+    for k in range(y.shape[0] - 1):
+        for i in range(N_FIELDS):
+            z[i] = 0.5 * (y[k, i] + y[k + 1, i])
+        spatial_law_terms(law, z, cells[k], c0, C, x, f, out)
+        row0 = TAIL_ROWS + N_FIELDS * k
+        for i in range(3):
+            rhs[row0 + i] += out[i].real
+        if not with_jacobian:
+            continue
+        for j in SPATIAL_LAW_INPUTS:
+            z[j] += 1j * COMPLEX_STEP
+            spatial_law_terms(law, z, cells[k], c0, C, x, f, out)
+            z[j] = z[j].real
+            for i in range(3):
+                add_cell_slope(ab, k, row0 + i, j, out[i].imag / COMPLEX_STEP, omega_beta)
 
 
 @numba.njit(cache=True, inline="always")
