@@ -88,6 +88,7 @@ class RodCoefficients:
     ends: Optional[tuple[EndLoad, EndLoad]] = None  # (tail, head)
     external: Optional[ExternalLoads] = None
     environment: Any = None                        # forms.environment.EnvironmentCoefficients (docs/environment.md)
+    user_laws: Any = None                          # forms.user_laws.UserLawCoefficients (force laws from Python)
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ the residual is the sum of the terms below, each one function of this module::
     end_loads             - Σ_ends (F·δr + M_e δθ)                     (point terms at the end vertices)
     external_loads        - ∫ f_ext·δr + q_ext δθ
     environment           - ∫ (f·δr + q_z δθ)                         (the ground, a medium, obstacles)
+    user_laws             - ∫ f_user·δr                               (force laws from Python, vertex rule)
 
 ``(pT, pQ) = (1, 0)`` (Kirchhoff) or ``(3, 2)`` (Tjavaras, the box method's default).
 Free ends are natural (``N = M = 0``); an end load makes ``N(1) = F_head``,
@@ -46,6 +47,7 @@ import ufl
 from fem_rod.forms.coefficients import HEAD, TAIL, Measures, RodCoefficients
 from fem_rod.forms.environment import planar_environment_term
 from fem_rod.forms.laws import elastic_moment, strain_law
+from fem_rod.forms.user_laws import planar_user_law_term
 
 # Order of the fields in the mixed space.
 POSITION, ANGLE, FORCE, MOMENT, STRAIN = range(5)
@@ -196,8 +198,15 @@ def environment(x: PlanarState, v, c: RodCoefficients, model, m: Measures):
     return planar_environment_term(x, v, c, POSITION, ANGLE, m)
 
 
+def user_laws(x: PlanarState, v, c: RodCoefficients, model, m: Measures):
+    """- ∫ f_user·δr: the force laws written in Python, traced into UFL (forms/user_laws.py); none without any."""
+    if c.user_laws is None:
+        return 0
+    return planar_user_law_term(x, v, c.user_laws, POSITION, m)
+
+
 TERMS = (inertia, rotary_inertia, internal_force, kirchhoff_constraint, axial_law, moment_law, moment_balance,
-         muscle_torque, gravity, end_loads, external_loads, environment)
+         muscle_torque, gravity, end_loads, external_loads, environment, user_laws)
 
 
 def planar_rod_residual(u, v, past: History, c: RodCoefficients, model: PlanarRodModel, measures: Measures):

@@ -21,6 +21,7 @@ residual is the sum of the terms below, each one function of this module::
     end_loads             - Σ_ends (F·δr + M_e·δφ)                       (point terms at the end vertices)
     external_loads        - ∫ f_ext·δr + q_ext·δψ
     environment           - ∫ (f·δr + q·δψ)                            (the ground, a medium, obstacles)
+    user_laws             - ∫ f_user·δr                                (force laws from Python, vertex rule)
 
 ``(pT, pQ) = (1, 0)`` (Kirchhoff) or ``(3, 2)`` (Tjavaras). The muscles' active moment
 ``M_act`` and torque density ``Q_loc`` are fields of local components
@@ -59,6 +60,7 @@ from fem_rod.forms import quaternion as quat
 from fem_rod.forms.coefficients import HEAD, TAIL, Measures, RodCoefficients
 from fem_rod.forms.environment import spatial_environment_term
 from fem_rod.forms.laws import elastic_moment, strain_law
+from fem_rod.forms.user_laws import spatial_user_law_term
 
 # Order of the fields in the mixed space.
 POSITION, QUATERNION, NORM_MULTIPLIER, FORCE, MOMENT, STRAIN = range(6)
@@ -239,8 +241,15 @@ def environment(x: SpatialState, v: SpatialTests, c: RodCoefficients, model, m: 
     return spatial_environment_term(x, v, c, m)
 
 
+def user_laws(x: SpatialState, v: SpatialTests, c: RodCoefficients, model, m: Measures):
+    """- ∫ f_user·δr: the force laws written in Python, traced into UFL (forms/user_laws.py); none without any."""
+    if c.user_laws is None:
+        return 0
+    return spatial_user_law_term(x, v, c.user_laws, m)
+
+
 TERMS = (inertia, rotary_inertia, internal_force, kirchhoff_constraint, axial_law, moment_law, moment_balance,
-         muscle_torque, unit_norm, gravity, end_loads, external_loads, environment)
+         muscle_torque, unit_norm, gravity, end_loads, external_loads, environment, user_laws)
 
 
 def spatial_rod_residual(u, v, past: History, c: RodCoefficients, model: SpatialRodModel, measures: Measures):

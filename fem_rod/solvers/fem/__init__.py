@@ -4,11 +4,11 @@ from __future__ import annotations
 from fem_rod.scene.model import Scene
 
 
-def make_fem_solver(scene: Scene, external_loads=None, hooks=None):
+def make_fem_solver(scene: Scene, external_loads=None, hooks=None, laws=()):
     if scene.dim == 2:
         from fem_rod.solvers.fem.planar import FemPlanarSolver
 
-        return FemPlanarSolver(scene, external_loads, hooks)
+        return FemPlanarSolver(scene, external_loads, hooks, laws)
     from fem_rod.solvers.fem.spatial import FemSpatialSolver
 
-    return FemSpatialSolver(scene, external_loads, hooks)
+    return FemSpatialSolver(scene, external_loads, hooks, laws)

@@ -39,13 +39,13 @@ class FemPlanarSolver(FemStepping):
     name = "fem"
     dim = 2
 
-    def __init__(self, scene: Scene, external_loads=None, hooks=None):
+    def __init__(self, scene: Scene, external_loads=None, hooks=None, laws=()):
         if scene.dim != 2:
             raise ValueError("FemPlanarSolver needs a planar scene (dim = 2)")
         require_features(scene, "fem", ends=True, loads=True, static=True, natural_curvature=True,
                          bending_inertia=True)
         self.degree, self.force_degree = LAYOUTS[scene.numerics.fem_elements]
-        self._set_up(scene, external_loads, hooks)
+        self._set_up(scene, external_loads, hooks, laws)
 
     # -- setup ---------------------------------------------------------
     @staticmethod

@@ -38,7 +38,7 @@ class FemSpatialSolver(FemStepping):
     name = "fem"
     dim = 3
 
-    def __init__(self, scene: Scene, external_loads=None, hooks=None):
+    def __init__(self, scene: Scene, external_loads=None, hooks=None, laws=()):
         if scene.dim != 3:
             raise ValueError("FemSpatialSolver needs a 3D scene (dim = 3)")
         require_features(scene, "fem (3D)", ends=True, loads=True, static=True, natural_curvature=True,
@@ -47,7 +47,7 @@ class FemSpatialSolver(FemStepping):
             raise UnsupportedScene([f"numerics.fem_elements = {scene.numerics.fem_elements!r}: the 3D FEM offers "
                                     f"{', '.join(SUPPORTED_ELEMENTS)} only (the geodesic rotation is two-node)"],
                                    "scene for the fem solver")
-        self._set_up(scene, external_loads, hooks)
+        self._set_up(scene, external_loads, hooks, laws)
 
     # -- setup ---------------------------------------------------------
     @staticmethod

@@ -31,6 +31,7 @@ import numpy as np
 import ufl
 
 from fem_rod.forms.coefficients import EndLoad, ExternalLoads, Inertia, Material, Muscles, RodCoefficients, Scheme
+from fem_rod.forms.user_laws import UserLawCoefficients
 from fem_rod.physics import ends as end_conditions
 from fem_rod.physics.actuation import muscle_loads
 from fem_rod.physics.environment import environment_of
@@ -50,10 +51,17 @@ class FemStepping:
     dim: int
 
     # -- set-up --------------------------------------------------------
-    def _set_up(self, scene, external_loads=None, hooks=None) -> None:
-        """Mesh of the material line (``N - 1`` cells), the solver's spaces, forms and SNES, the start."""
+    def _set_up(self, scene, external_loads=None, hooks=None, laws=()) -> None:
+        """Mesh of the material line (``N - 1`` cells), the solver's spaces, forms and SNES, the start;
+        ``laws``: user force laws (checked :class:`fem_rod.physics.user_laws.ForceLaw`), traced into the residual."""
         from fem_rod.solvers.hooks import make_driver
 
+        if laws and end_conditions.is_static(scene):
+            from fem_rod.solvers.base import UnsupportedScene
+
+            raise UnsupportedScene(["laws: user force laws need a dynamic run (run.mode = 'static' has no "
+                                    "velocity)"], "solver options")
+        self.laws = tuple(laws)
         self.scene = scene
         self._surroundings = surroundings_of(scene)
         self.static = end_conditions.is_static(scene)
@@ -108,13 +116,17 @@ class FemStepping:
         # The plane's rotary term vanishes in a static solve (a0 = 0); the 3D one is not built there.
         bending = None if self.static and self.dim == 3 else self._constant(body.bending_inertia)
         inertia = Inertia(self._constant(1.0), bending, self._constant(body.polar_inertia) if self.dim == 3 else None)
+        self._law_time = self._constant(0.0) if self.laws else None
+        user_laws = (None if not self.laws else
+                     UserLawCoefficients(self.laws, ufl.SpatialCoordinate(self.mesh)[0], self._law_time))
         return RodCoefficients(
             scheme=scheme,
             material=Material(self._constant(body.EI), self._constant(body.alpha), self._constant(body.compliance),
                               self._constant(body.alpha_axial), natural_curvature,
                               tuple(self._constant(float(p)) for p in body.moment_powers), **material),
             inertia=inertia, gravity=self._vector(size), muscles=muscles, ends=ends,
-            external=external, environment=None if self.environment is None else self.environment.coefficients)
+            external=external, environment=None if self.environment is None else self.environment.coefficients,
+            user_laws=user_laws)
 
     def _end_load_kinds(self) -> tuple:
         """Per end: its load kind ("dead"/"follower") when it carries a force or moment, else None."""
@@ -148,6 +160,8 @@ class FemStepping:
         factor = end_conditions.load_factor(scene, t)
         if self.hooks is not None:
             self.hooks.prepare(self)
+        if self._law_time is not None:   # the user laws' t
+            self._law_time.value = t
         if self._muscles_move:
             active, torque = muscle_loads(scene.actuation, scene.body, self._load_points, t)
             if self.hooks is not None:
@@ -403,6 +417,10 @@ class FemStepping:
                 hook_active, hook_torque = self.hooks.muscles(primal.s, primal.s, primal.t)
                 active, torque = muscle_loads(self.scene.actuation, self.scene.body, primal.s, primal.t)
                 muscles = (active + hook_active, torque + hook_torque)
+            if self.laws:   # the user laws at the nodes, as the vertex rule applies them
+                from fem_rod.physics.user_laws import nodal_force
+
+                primal.law_force = nodal_force(self.laws, primal.r, primal.V, primal.s, primal.t, primal.frames[:, 0])
             return complete_sample(primal, self.scene, self.static, muscles, self._surroundings)
         finally:
             self.timers["sample"] += wallclock.perf_counter() - started
