@@ -64,17 +64,18 @@ def test_the_pages_with_examples_are_found():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("page", PAGES_WITH_CODE, ids=lambda p: p.relative_to(ROOT).as_posix())
-def test_python_examples_of_the_docs_run(page, monkeypatch):
-    monkeypatch.chdir(ROOT)
-    namespace: dict = {"__name__": "__docs__"}
-    skipped = []
-    for index, (code, reason) in enumerate(python_blocks(page.read_text())):
-        if reason is not None:
-            skipped.append(f"block {index + 1}: {reason}")
-            continue
-        exec(compile(code, f"{page.relative_to(ROOT)}, block {index + 1}", "exec"), namespace)
-    if skipped and len(skipped) == len(python_blocks(page.read_text())):
+def test_python_examples_of_the_docs_run(page, tmp_path):
+    """The page's blocks in one fresh interpreter, in order (a reader's session; rendering with VTK in a
+    process that other tests have used can abort it)."""
+    blocks = python_blocks(page.read_text())
+    skipped = [f"block {index + 1}: {reason}" for index, (_, reason) in enumerate(blocks) if reason is not None]
+    if len(skipped) == len(blocks):
         pytest.skip("; ".join(skipped))
+    script = tmp_path / "page.py"
+    script.write_text("\n".join(f"# block {index + 1}\n{code}" for index, (code, reason) in enumerate(blocks)
+                                if reason is None))
+    done = subprocess.run([sys.executable, str(script)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, f"{page.relative_to(ROOT)}:\n{done.stdout[-2000:]}\n{done.stderr[-4000:]}"
 
 
 @pytest.mark.slow
