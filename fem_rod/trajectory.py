@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
 
 # Nodal fields of a sample: name -> components per node (1 = scalar).
@@ -102,9 +104,13 @@ class Recorder:
         """Why the newest sample is not a state of a rod, or None: a non-finite field (named), or a
         section compressed through zero length (``1 + eps <= 0``: the discrete rod has turned inside out)."""
         i = self._count - 1
-        for name, array in self._fields.items():
-            if not np.all(np.isfinite(array[i])):
-                return f"non-finite field {name}"
+        total = 0.0
+        for array in self._fields.values():   # one sum a field: a NaN or inf anywhere makes it non-finite
+            total += float(np.add.reduce(array[i], axis=None))
+        if not math.isfinite(total):
+            for name, array in self._fields.items():
+                if not np.all(np.isfinite(array[i])):
+                    return f"non-finite field {name}"
         stretch = 1.0 + self._fields["eps"][i]
         k = int(np.argmin(stretch))
         if stretch[k] <= 0.0:
