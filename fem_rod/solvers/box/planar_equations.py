@@ -349,23 +349,16 @@ def add_user_laws(y, par, law, cells, ab, rhs, with_jacobian):
         for i in range(N_FIELDS):
             u[i] = 0.5 * (y[k, i] + y[k + 1, i])
         planar_law_terms(law, u, cells[k], c0, x, f, out)
-        add_to_cell(ab, rhs, k, 0, out[0].real, slopes, 0, PLANAR_LAW_INPUTS, False)
-        add_to_cell(ab, rhs, k, 1, out[1].real, slopes, 1, PLANAR_LAW_INPUTS, False)
-        if not with_jacobian:
-            continue
-        for j in PLANAR_LAW_INPUTS:
-            u[j] += 1j * COMPLEX_STEP
-            planar_law_terms(law, u, cells[k], c0, x, f, out)
-            u[j] = u[j].real
-            slopes[0, j] = out[0].imag / COMPLEX_STEP
-            slopes[1, j] = out[1].imag / COMPLEX_STEP
-        for i in range(2):
-            row = TAIL_ROWS + N_FIELDS * k + i
+        f_t, f_n = out[0].real, out[1].real
+        if with_jacobian:
             for j in PLANAR_LAW_INPUTS:
-                col = N_FIELDS * k + j
-                ab[col, BAND_OFFSET + row - col] += 0.5 * slopes[i, j]
-                col += N_FIELDS
-                ab[col, BAND_OFFSET + row - col] += 0.5 * slopes[i, j]
+                u[j] += 1j * COMPLEX_STEP
+                planar_law_terms(law, u, cells[k], c0, x, f, out)
+                u[j] = u[j].real
+                slopes[0, j] = out[0].imag / COMPLEX_STEP
+                slopes[1, j] = out[1].imag / COMPLEX_STEP
+        add_to_cell(ab, rhs, k, 0, f_t, slopes, 0, PLANAR_LAW_INPUTS, with_jacobian)
+        add_to_cell(ab, rhs, k, 1, f_n, slopes, 1, PLANAR_LAW_INPUTS, with_jacobian)
 
 
 @numba.njit(cache=True)
